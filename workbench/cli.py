@@ -1,0 +1,170 @@
+"""Command line: ``workbench run|report|list|validate|data|predict`` (also ``python -m workbench``).
+
+User errors (bad study file, bad data, bad artefact) print one paragraph and exit with code 2;
+no traceback reaches the user for them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import textwrap
+from pathlib import Path
+
+from workbench.errors import WorkbenchError
+
+PIPELINES = Path("pipelines")
+
+
+def _progress(args):
+    from workbench.engine.progress import Progress, RichProgress
+
+    if args.quiet or os.environ.get("CI") or not sys.stderr.isatty():
+        return Progress()
+    return RichProgress()
+
+
+def _say(args, text: str) -> None:
+    if not getattr(args, "quiet", False):
+        print(text)
+
+
+def cmd_validate(args) -> int:
+    from workbench.config import load_study
+    from workbench.engine.runner import stage_order
+    from workbench.stages import REGISTRY
+
+    config = load_study(args.study)
+    order = stage_order(config, REGISTRY, str(args.study))
+    _say(args, f"{args.study}: valid study '{config.name}' with stages: {', '.join(order) or '(none)'}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from workbench.config import load_study
+    from workbench.engine.runner import run_study
+
+    config = load_study(args.study)
+    only = [s.strip() for s in args.stages.split(",") if s.strip()] if args.stages else None
+    progress = _progress(args)
+    try:
+        outcome = run_study(config, only=only, force=args.force, progress=progress)
+    finally:
+        progress.close()
+    for rec in outcome.records:
+        _say(args, f"  {rec.name:<28} {'cached' if rec.cache_hit else 'ran':<7} {rec.seconds:8.2f} s")
+    _say(args, f"study '{config.name}' done in {outcome.manifest['total_seconds']:.1f} s; manifest {outcome.manifest_path}")
+    if args.report:
+        return cmd_report(args)
+    return 0
+
+
+def cmd_report(args) -> int:
+    from workbench.config import load_study
+    from workbench.report.build import render_study_report
+
+    config = load_study(args.study)
+    path = render_study_report(config, out_root=Path(args.out))
+    _say(args, f"report written: {path}")
+    return 0
+
+
+def cmd_list(args) -> int:
+    from workbench.stages import REGISTRY
+
+    folder = Path(args.pipelines)
+    studies = sorted(folder.glob("*.yaml")) if folder.exists() else []
+    print("Studies:")
+    for p in studies:
+        print(f"  {p}")
+    if not studies:
+        print(f"  (none in {folder}/)")
+    print("Stages:")
+    for name, spec in REGISTRY.items():
+        deps = ", ".join(spec.required + tuple(f"{o}?" for o in spec.optional)) or "-"
+        print(f"  {name:<28} v{spec.version}  inputs: {deps:<40} {spec.description}")
+    return 0
+
+
+def cmd_data_simulate(args) -> int:
+    from workbench.sim.single_wheel import simulate_runs, write_runs
+
+    runs = simulate_runs(n_runs=args.runs, seed=args.seed)
+    paths = write_runs(runs, Path(args.out))
+    _say(args, f"wrote {len(paths)} simulated runs to {args.out} ({sum(len(r) for r in runs)} samples)")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="workbench",
+        description="Model-selection workbench for proprioceptive wheel-slip estimation.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=textwrap.dedent(
+            """\
+            examples:
+              workbench run pipelines/single_wheel_slip.yaml --report
+              workbench run pipelines/single_wheel_slip.yaml --stages tuning --force
+              workbench validate pipelines/my_study.yaml
+            """
+        ),
+    )
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bars or summaries (CI)")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    r = sub.add_parser("run", help="run a study (cached stages are reused)")
+    r.add_argument("study", type=Path, help="study file, e.g. pipelines/single_wheel_slip.yaml")
+    r.add_argument("--stages", help="comma-separated stages to run (their upstream runs or loads too)")
+    r.add_argument("--force", action="store_true", help="recompute the selected stages even if cached")
+    r.add_argument("--report", action="store_true", help="render the HTML report afterwards")
+    r.add_argument("--out", default="reports", help="reports folder (with --report)")
+    r.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
+    r.set_defaults(func=cmd_run)
+
+    rep = sub.add_parser("report", help="render reports/<study>/index.html from cached results (fits nothing)")
+    rep.add_argument("study", type=Path)
+    rep.add_argument("--out", default="reports", help="reports folder (default: reports)")
+    rep.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
+    rep.set_defaults(func=cmd_report)
+
+    v = sub.add_parser("validate", help="check a study file and its stage graph without running it")
+    v.add_argument("study", type=Path)
+    v.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
+    v.set_defaults(func=cmd_validate)
+
+    ls = sub.add_parser("list", help="list the studies in pipelines/ and the available stages")
+    ls.add_argument("--pipelines", default=str(PIPELINES))
+    ls.set_defaults(func=cmd_list)
+
+    d = sub.add_parser("data", help="built-in data: simulate the single-wheel testbed")
+    dsub = d.add_subparsers(dest="data_command", metavar="ACTION")
+    sim = dsub.add_parser("simulate", help="write simulated raw runs (one CSV per run)")
+    sim.add_argument("--runs", type=int, default=10)
+    sim.add_argument("--seed", type=int, default=0)
+    sim.add_argument("--out", default="data/generated/single_wheel")
+    sim.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
+    sim.set_defaults(func=cmd_data_simulate)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 0 if args.command is None else 2
+    try:
+        return int(args.func(args) or 0)
+    except WorkbenchError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("interrupted; completed stages are cached and will be reused", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -1,0 +1,350 @@
+"""Study configuration: the typed, strict schema of ``pipelines/*.yaml``.
+
+A study file is parsed once, here, into a frozen :class:`StudyConfig`. Every problem
+(unknown key, wrong type, missing required key, bad value) becomes one
+:class:`~workbench.errors.ConfigError` naming the file, the key path
+(``stages.tuning.n_trials``), what was expected and, for an unknown key, the closest
+valid key.
+
+Stage parameters are declared by each stage (its ``Params`` model) and validated here
+against the stage registry, so ``stages.<name>`` errors carry the same key paths.
+
+pydantic does the type checking (a well-kept library: no hand-written type validation);
+this module only turns its errors into messages a user can act on.
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+import types
+import typing
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from workbench.errors import ConfigError
+
+STUDY_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,79}$")
+
+
+class Strict(BaseModel):
+    """Base of every config model: unknown keys are errors; instances are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, protected_namespaces=())
+
+
+# --------------------------------------------------------------------------- data sources
+
+
+class FeatureRecipe(Strict):
+    """How raw single-wheel streams become the modelling table (paper 000 eqs. 23-26)."""
+
+    variance_window: int = Field(50, ge=2, le=10_000, description="N_w, samples in the sliding variance")
+    features: tuple[str, ...] = ("torque_abs", "var_accel_x", "var_gyro_y", "var_accel_z")
+
+
+class LabelConfig(Strict):
+    """Slip classes: edges in percent; ``low < 30 <= moderate < 60 <= high`` by default."""
+
+    edges: tuple[float, ...] = (30.0, 60.0)
+    names: tuple[str, ...] = ("low", "moderate", "high")
+    embedding: bool = False
+    """Add a fourth class ``embedded`` derived from the raw streams (stall detection)."""
+
+    @model_validator(mode="after")
+    def _names_match_edges(self) -> LabelConfig:
+        if len(self.names) != len(self.edges) + 1:
+            raise ValueError(
+                f"labels.names must have one more entry than labels.edges "
+                f"({len(self.edges)} edges -> {len(self.edges) + 1} names), got {len(self.names)}"
+            )
+        if list(self.edges) != sorted(self.edges) or len(set(self.edges)) != len(self.edges):
+            raise ValueError(f"labels.edges must be strictly increasing, got {list(self.edges)}")
+        return self
+
+
+class SimulatedSingleWheel(Strict):
+    """The built-in terramechanics simulator of the MIT single-wheel testbed (simulated data)."""
+
+    source: Literal["simulated_single_wheel"]
+    runs: int = Field(10, ge=1, le=10_000)
+    seed: int | None = None
+    """Simulator seed; defaults to the study seed."""
+    scale: float = Field(1.0, gt=0, le=1000)
+    """Multiply the run length (large-data mode)."""
+    soil: str = "jlu_mars2"
+    features: FeatureRecipe = FeatureRecipe()
+    labels: LabelConfig = LabelConfig()
+
+
+class TableSource(Strict):
+    """A feature table supplied by the user: CSV, Parquet or ARFF."""
+
+    source: Literal["table"]
+    path: str
+    target: str
+    features: tuple[str, ...] | None = None
+    task: Literal["classification", "regression"] = "classification"
+    labels: LabelConfig | None = None
+    """When the target is continuous slip (percent), discretise it by these edges."""
+    continuous_target: str | None = None
+    """Optional continuous column kept beside a class target (error-vs-slip plots)."""
+
+
+DataSource = Annotated[SimulatedSingleWheel | TableSource, Field(discriminator="source")]
+
+
+# --------------------------------------------------------------------------- splits, executor
+
+
+class SplitConfig(Strict):
+    """How the shared folds are made (once per study, from the seed)."""
+
+    protocol: Literal["repeated_kfold", "holdout", "dev_cv_test", "group_kfold", "leave_runs_out"] = (
+        "repeated_kfold"
+    )
+    n_splits: int = Field(10, ge=2, le=100)
+    n_repeats: int = Field(10, ge=1, le=100)
+    test_size: float = Field(0.3, gt=0, lt=1)
+    """Hold-out fraction (``holdout``)."""
+    fractions: tuple[float, float, float] = (0.2, 0.6, 0.2)
+    """dev / CV / test fractions (``dev_cv_test``, paper 001)."""
+    group: str = "run"
+    """Column naming the groups for group-aware protocols."""
+    stratify: bool = True
+
+    @field_validator("fractions")
+    @classmethod
+    def _fractions_sum_to_one(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
+        if any(f <= 0 for f in v) or abs(sum(v) - 1.0) > 1e-9:
+            raise ValueError(f"fractions must be three positive numbers summing to 1, got {list(v)}")
+        return v
+
+
+class ExecutorConfig(Strict):
+    """Where fits run: joblib on this machine, or a Dask cluster."""
+
+    backend: Literal["joblib", "dask"] = "joblib"
+    n_jobs: int = -1
+    address: str | None = None
+    """Dask scheduler address ``tcp://host:8786``, or ``local`` to start a LocalCluster."""
+    n_workers: int = Field(2, ge=1, le=256)
+    """Workers of a ``local`` Dask cluster."""
+
+    @model_validator(mode="after")
+    def _dask_needs_address(self) -> ExecutorConfig:
+        if self.backend == "dask" and not self.address:
+            raise ValueError("executor.address is required when backend is dask ('local' or 'tcp://host:port')")
+        return self
+
+
+class OptunaConfig(Strict):
+    storage: str | None = None
+    """SQLAlchemy URL; default: a SQLite file under ``.workbench/optuna/``."""
+
+
+class ReportConfig(Strict):
+    title: str | None = None
+    max_points: int = Field(5000, ge=100, le=1_000_000)
+    """Longest time series drawn in a plot; longer ones are downsampled (and say so)."""
+
+
+# --------------------------------------------------------------------------- study
+
+
+class StudyConfig(Strict):
+    """One study: data, splits, seed, executor, the stages to run with their params, report options."""
+
+    name: str
+    description: str = ""
+    seed: int = 0
+    data: DataSource
+    splits: SplitConfig = SplitConfig()
+    executor: ExecutorConfig = ExecutorConfig()
+    optuna: OptunaConfig = OptunaConfig()
+    stages: dict[str, Any] = Field(default_factory=dict)
+    report: ReportConfig = ReportConfig()
+    source_path: str | None = Field(None, exclude=True)
+
+    @field_validator("name")
+    @classmethod
+    def _safe_name(cls, v: str) -> str:
+        if not STUDY_NAME_RE.match(v):
+            raise ValueError(
+                "name must be 1-80 characters of letters, digits, '_', '-' or '.', starting with a letter "
+                f"or digit (it names the report folder), got {v!r}"
+            )
+        return v
+
+    def stage_params(self, name: str) -> BaseModel:
+        """The validated params of stage ``name`` (see :func:`load_study`)."""
+        return self.stages[name]
+
+
+# --------------------------------------------------------------------------- loading and errors
+
+
+def _closest(word: str, options: list[str]) -> str | None:
+    found = difflib.get_close_matches(word, options, n=1, cutoff=0.5)
+    return found[0] if found else None
+
+
+def _unwrap(annotation: Any) -> list[Any]:
+    """The model classes an annotation can hold (through Optional, unions, Annotated, containers)."""
+    origin = typing.get_origin(annotation)
+    if origin is Annotated:
+        return _unwrap(typing.get_args(annotation)[0])
+    if origin in (typing.Union, types.UnionType):
+        out: list[Any] = []
+        for arg in typing.get_args(annotation):
+            out.extend(_unwrap(arg))
+        return out
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    return []
+
+
+def _model_at(root: type[BaseModel], loc: tuple[Any, ...], raw: Any) -> type[BaseModel] | None:
+    """The model class that owns the last key of ``loc`` (to list its valid keys)."""
+    model: type[BaseModel] | None = root
+    node = raw
+    for part in loc[:-1]:
+        if model is None or not isinstance(part, str) or part not in model.model_fields:
+            return None
+        candidates = _unwrap(model.model_fields[part].annotation)
+        node = node.get(part) if isinstance(node, Mapping) else None
+        if len(candidates) > 1 and isinstance(node, Mapping):  # discriminated union: pick by tag
+            tag = node.get("source")
+            candidates = [
+                c for c in candidates if typing.get_args(c.model_fields.get("source").annotation) == (tag,)
+            ] or candidates[:1]
+        model = candidates[0] if candidates else None
+    return model
+
+
+def _describe_input(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def format_validation_error(
+    exc: ValidationError, root: type[BaseModel], raw: Any, source: str, prefix: tuple[str, ...] = ()
+) -> ConfigError:
+    """Turn a pydantic error into one ConfigError naming file, key path, expectation, closest key."""
+    err = exc.errors(include_url=False)[0]
+    # Drop discriminator tags pydantic inserts into the location (e.g. 'table' in data.table.path).
+    loc = tuple(
+        p
+        for p in err["loc"]
+        if not (isinstance(p, str) and p in ("simulated_single_wheel", "table", "function-after"))
+    )
+    path = ".".join(str(p) for p in prefix + loc) or "(top level)"
+    kind = err["type"]
+    if kind == "extra_forbidden":
+        owner = _model_at(root, loc, raw)
+        valid = sorted(owner.model_fields) if owner else []
+        valid = [v for v in valid if v != "source_path"]
+        hint = _closest(str(loc[-1]), valid)
+        msg = f"unknown key '{path}'"
+        if hint:
+            msg += f"; did you mean '{'.'.join(str(p) for p in prefix + loc[:-1] + (hint,))}'?"
+        if valid:
+            msg += f" Valid keys here: {', '.join(valid)}."
+    elif kind == "missing":
+        msg = f"missing required key '{path}'"
+    elif kind in ("union_tag_invalid", "union_tag_not_found"):
+        msg = (
+            f"key '{path}.source' must be one of 'simulated_single_wheel', 'table' "
+            f"(got {_describe_input(err.get('input', {}).get('source') if isinstance(err.get('input'), Mapping) else err.get('input'))})"
+        )
+    elif kind == "value_error":
+        msg = f"key '{path}': {str(err['msg']).removeprefix('Value error, ')}"
+    else:
+        msg = f"key '{path}': expected {err['msg'].lower().removeprefix('input should be ')}, got {_describe_input(err.get('input'))}"
+    return ConfigError(msg, source=source)
+
+
+def _read_yaml(path: Path) -> Any:
+    if not path.exists():
+        raise ConfigError("study file not found", source=str(path))
+    if path.is_dir():
+        raise ConfigError("expected a study file (YAML), got a directory", source=str(path))
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"not UTF-8 text (byte {exc.start})", source=str(path)) from None
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"invalid YAML: {problem}", source=str(path), location=where) from None
+    if raw is None:
+        raise ConfigError("study file is empty; expected a mapping with at least 'name' and 'data'", source=str(path))
+    if not isinstance(raw, dict):
+        raise ConfigError(
+            f"expected a mapping of keys (name, data, stages, ...) at the top level, got {type(raw).__name__}",
+            source=str(path),
+        )
+    return raw
+
+
+def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None) -> StudyConfig:
+    """Validate a parsed study mapping into a :class:`StudyConfig`.
+
+    Parameters
+    ----------
+    raw
+        The mapping read from YAML.
+    source
+        File name used in error messages.
+    registry
+        Stage name -> stage spec (anything with a ``Params`` pydantic model). Defaults to the
+        built-in stages.
+    """
+    if registry is None:
+        from workbench.stages import REGISTRY as registry  # noqa: N811 - late import avoids a cycle
+    if not isinstance(raw, Mapping):
+        raise ConfigError(f"expected a mapping at the top level, got {type(raw).__name__}", source=source)
+    try:
+        study = StudyConfig.model_validate({**raw, "source_path": source})
+    except ValidationError as exc:
+        raise format_validation_error(exc, StudyConfig, raw, source) from None
+    stages_raw = raw.get("stages") or {}
+    if not isinstance(stages_raw, Mapping):
+        raise ConfigError(
+            f"key 'stages' must be a mapping of stage name -> params, got {type(stages_raw).__name__}", source=source
+        )
+    validated: dict[str, BaseModel] = {}
+    for name, params in stages_raw.items():
+        if name not in registry:
+            hint = _closest(str(name), list(registry))
+            msg = f"unknown stage 'stages.{name}'"
+            if hint:
+                msg += f"; did you mean 'stages.{hint}'?"
+            msg += f" Known stages: {', '.join(sorted(registry))}."
+            raise ConfigError(msg, source=source)
+        spec = registry[name]
+        if params is None:
+            params = {}
+        if not isinstance(params, Mapping):
+            raise ConfigError(
+                f"key 'stages.{name}' must be a mapping of parameters (or empty), got {_describe_input(params)}",
+                source=source,
+            )
+        try:
+            validated[name] = spec.Params.model_validate(params)
+        except ValidationError as exc:
+            raise format_validation_error(exc, spec.Params, params, source, prefix=("stages", str(name))) from None
+    return study.model_copy(update={"stages": validated})
+
+
+def load_study(path: str | Path, registry: Mapping[str, Any] | None = None) -> StudyConfig:
+    """Read and validate a study file. Raises :class:`ConfigError` with a precise message."""
+    path = Path(path)
+    return parse_study(_read_yaml(path), str(path), registry)

@@ -1,0 +1,76 @@
+"""Dataset: the one validated modelling table every stage of a study reads."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+
+@dataclass(frozen=True)
+class Dataset:
+    """A modelling table with its roles.
+
+    Attributes
+    ----------
+    frame
+        All columns: features, target, and kept context (``run``, ``t``, continuous ``slip``).
+    features
+        Names of the feature columns (float64).
+    target
+        Name of the target column (class labels, or a continuous value for regression).
+    task
+        ``"classification"`` or ``"regression"``.
+    classes
+        Ordered class labels (the slip classes are ordered low < moderate < high).
+    continuous
+        Column with the continuous quantity behind the classes (slip %), when there is one.
+    group
+        Column naming runs (for group-aware splits), when there is one.
+    fingerprint
+        SHA-256 of the content; part of every cache key.
+    source
+        Human-readable origin (file path, or "simulated single-wheel testbed").
+    simulated
+        True when the data comes from the built-in simulator; every report says so.
+    notes
+        What cleaning did (e.g. rows dropped with slip outside [0, 100] %), shown in the report.
+    """
+
+    frame: pd.DataFrame
+    features: tuple[str, ...]
+    target: str
+    task: str
+    fingerprint: str
+    source: str
+    classes: tuple[str, ...] | None = None
+    continuous: str | None = None
+    group: str | None = None
+    time: str | None = None
+    simulated: bool = False
+    class_edges: tuple[float, ...] | None = None
+    notes: tuple[str, ...] = field(default=())
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def X(self) -> np.ndarray:  # noqa: N802 - the conventional name
+        return self.frame.loc[:, list(self.features)].to_numpy(dtype=np.float64)
+
+    @property
+    def y(self) -> np.ndarray:
+        return self.frame[self.target].to_numpy()
+
+    @property
+    def groups(self) -> np.ndarray | None:
+        return None if self.group is None or self.group not in self.frame else self.frame[self.group].to_numpy()
+
+    @property
+    def y_continuous(self) -> np.ndarray | None:
+        if self.continuous is None or self.continuous not in self.frame:
+            return None
+        return self.frame[self.continuous].to_numpy(dtype=np.float64)
+
+    @property
+    def n_rows(self) -> int:
+        return len(self.frame)

@@ -1,0 +1,52 @@
+"""RunContext: everything a stage may use, passed explicitly. No module-level state."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from workbench.engine.executor import Executor, SerialExecutor
+from workbench.engine.progress import Progress
+
+if TYPE_CHECKING:
+    from workbench.config import StudyConfig
+    from workbench.data.dataset import Dataset
+    from workbench.data.splits import Splits
+
+
+@dataclass(frozen=True)
+class RunContext:
+    """Frozen bundle: config, dataset, the shared folds, seed source, store root, executor, progress."""
+
+    config: StudyConfig
+    dataset: Dataset
+    splits: Splits
+    seed: int
+    executor: Executor = field(default_factory=SerialExecutor)
+    progress: Progress = field(default_factory=Progress)
+    workdir: Path = Path(".workbench")
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    def rng(self, *stream: int | str) -> np.random.Generator:
+        """A generator for one named purpose, independent of every other: SeedSequence(seed, stream)."""
+        return np.random.default_rng(self.seed_for(*stream))
+
+    def seed_for(self, *stream: int | str) -> int:
+        """A 32-bit seed derived from the study seed and a stream name (stable across runs)."""
+        import zlib
+
+        words = [self.seed] + [s if isinstance(s, int) else zlib.crc32(str(s).encode()) for s in stream]
+        return int(np.random.SeedSequence(words).generate_state(1)[0])
+
+    @property
+    def optuna_storage(self) -> str:
+        """The study's Optuna RDB URL (SQLite file under the work dir unless the study names one)."""
+        url = self.config.optuna.storage
+        if url:
+            return url
+        path = (self.workdir / "optuna" / f"{self.config.name}.sqlite3").resolve()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return f"sqlite:///{path}"

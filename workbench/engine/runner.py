@@ -1,0 +1,258 @@
+"""The staged runner: validate the graph, load data once, make the folds once, run stages in order.
+
+Cache key of a stage = SHA-256 of (stage name, stage version, params, data fingerprint, split
+fingerprint, upstream keys, seed, library versions). A second run with nothing changed loads
+every result from the store; changing one stage's params changes its key and, through the
+upstream keys, the keys of its dependants only.
+"""
+
+from __future__ import annotations
+
+import graphlib
+import json
+import os
+import platform
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from workbench.config import StudyConfig, _closest
+from workbench.data.splits import make_splits
+from workbench.engine.context import RunContext
+from workbench.engine.executor import make_executor
+from workbench.engine.fingerprint import hash_json, library_versions
+from workbench.engine.progress import Progress
+from workbench.engine.stage import StageSpec
+from workbench.engine.store import ResultStore
+from workbench.errors import ConfigError
+
+
+@dataclass
+class StageRecord:
+    name: str
+    key: str
+    cache_hit: bool
+    seconds: float
+
+
+@dataclass
+class RunOutcome:
+    """What a run produced: results by stage, the manifest written, the context used."""
+
+    results: dict[str, Any]
+    records: list[StageRecord]
+    manifest: dict[str, Any]
+    manifest_path: Path
+    context: RunContext | None = field(default=None, repr=False)
+
+
+def default_workdir() -> Path:
+    """``$WORKBENCH_HOME`` or ``./.workbench``."""
+    return Path(os.environ.get("WORKBENCH_HOME", ".workbench"))
+
+
+def stage_order(config: StudyConfig, registry: Mapping[str, StageSpec], source: str) -> list[str]:
+    """Topological order of the study's stages; errors for missing or circular dependencies."""
+    enabled = list(config.stages)
+    graph: dict[str, set[str]] = {}
+    for name in enabled:
+        spec = registry[name]
+        for dep in spec.required:
+            if dep not in registry:
+                raise ConfigError(f"stage '{name}' declares an input '{dep}' that is no known stage", source=source)
+            if dep not in config.stages:
+                raise ConfigError(
+                    f"stage 'stages.{name}' needs stage '{dep}', which the study does not enable; "
+                    f"add 'stages.{dep}: {{}}' to the study file",
+                    source=source,
+                )
+        graph[name] = {d for d in spec.inputs if d in config.stages}
+    try:
+        return list(graphlib.TopologicalSorter(graph).static_order())
+    except graphlib.CycleError as exc:
+        cycle = " -> ".join(exc.args[1])
+        raise ConfigError(f"stages form a cycle: {cycle}", source=source) from None
+
+
+def _with_upstream(selected: list[str], config: StudyConfig, registry: Mapping[str, StageSpec]) -> set[str]:
+    needed: set[str] = set()
+    todo = list(selected)
+    while todo:
+        name = todo.pop()
+        if name in needed:
+            continue
+        needed.add(name)
+        todo.extend(d for d in registry[name].inputs if d in config.stages)
+    return needed
+
+
+def stage_keys(
+    config: StudyConfig, order: list[str], registry: Mapping[str, StageSpec], data_fp: str, split_fp: str
+) -> dict[str, str]:
+    """Cache key of every stage (see module docstring)."""
+    versions = library_versions()
+    keys: dict[str, str] = {}
+    for name in order:
+        spec = registry[name]
+        keys[name] = hash_json(
+            {
+                "stage": name,
+                "version": spec.version,
+                "params": config.stages[name],
+                "data": data_fp,
+                "splits": split_fp,
+                "upstream": {d: keys[d] for d in spec.inputs if d in keys},
+                "seed": config.seed,
+                "libraries": versions,
+            }
+        )
+    return keys
+
+
+def run_study(
+    config: StudyConfig,
+    *,
+    registry: Mapping[str, StageSpec] | None = None,
+    only: list[str] | None = None,
+    force: bool = False,
+    workdir: str | Path | None = None,
+    progress: Progress | None = None,
+    dataset: Any = None,
+) -> RunOutcome:
+    """Run a study: every enabled stage (or ``only`` those and their upstream), cached.
+
+    Parameters
+    ----------
+    only
+        Stage names to run (their upstream stages are loaded from the cache or run too).
+    force
+        Recompute the selected stages even when their results are cached.
+    dataset
+        A ready :class:`~workbench.data.dataset.Dataset` (tests); by default it is loaded from
+        the study's data source.
+    """
+    if registry is None:
+        from workbench.stages import REGISTRY as registry  # noqa: N811
+    source = config.source_path or config.name
+    workdir = Path(workdir) if workdir is not None else default_workdir()
+    progress = progress or Progress()
+    order = stage_order(config, registry, source)
+    if only:
+        unknown = [s for s in only if s not in config.stages]
+        if unknown:
+            hint = _closest(unknown[0], list(config.stages))
+            raise ConfigError(
+                f"--stages names '{unknown[0]}', which the study does not enable"
+                + (f"; did you mean '{hint}'?" if hint else "")
+                + f" Enabled: {', '.join(order)}.",
+                source=source,
+            )
+    selected = set(only) if only else set(order)
+    needed = _with_upstream(sorted(selected), config, registry)
+    order = [s for s in order if s in needed]
+
+    store = ResultStore(workdir / "cache")
+    store.clean_tmp()
+    t_start = time.perf_counter()
+    if dataset is None:
+        from workbench.data.sources import load_dataset
+
+        with progress.task("load data", total=None):
+            dataset = load_dataset(config, store=store)
+    splits = make_splits(
+        config.splits,
+        dataset.y,
+        seed=config.seed,
+        groups=dataset.frame[config.splits.group].to_numpy() if config.splits.group in dataset.frame else None,
+        task=dataset.task,
+    )
+    keys = stage_keys(config, order, registry, dataset.fingerprint, splits.fingerprint)
+
+    results: dict[str, Any] = {}
+    records: list[StageRecord] = []
+    executor = None
+    ctx: RunContext | None = None
+    try:
+        for name in order:
+            spec = registry[name]
+            key = keys[name]
+            t0 = time.perf_counter()
+            if not (force and name in selected):
+                try:
+                    results[name] = store.get(key)
+                    records.append(StageRecord(name, key, True, time.perf_counter() - t0))
+                    continue
+                except KeyError:
+                    pass
+            if ctx is None:
+                executor = make_executor(config.executor)
+                ctx = RunContext(
+                    config=config,
+                    dataset=dataset,
+                    splits=splits,
+                    seed=config.seed,
+                    executor=executor,
+                    progress=progress,
+                    workdir=workdir,
+                )
+            inputs = {d: results[d] for d in spec.inputs if d in results}
+            with progress.task(f"stage {name}", total=None):
+                result = spec.fn(ctx, config.stages[name], **inputs)
+            seconds = time.perf_counter() - t0
+            store.put(key, result, {"stage": name, "study": config.name, "seconds": seconds})
+            results[name] = result
+            records.append(StageRecord(name, key, False, seconds))
+    finally:
+        if executor is not None:
+            executor.close()
+
+    manifest = {
+        "study": config.name,
+        "study_file": config.source_path,
+        "config": config.model_dump(mode="json", exclude={"source_path"}),
+        "seed": config.seed,
+        "libraries": library_versions(),
+        "python": platform.python_version(),
+        "data": {
+            "fingerprint": dataset.fingerprint,
+            "source": dataset.source,
+            "simulated": dataset.simulated,
+            "rows": dataset.n_rows,
+            "features": list(dataset.features),
+            "classes": list(dataset.classes) if dataset.classes else None,
+            "notes": list(dataset.notes),
+        },
+        "splits": {"protocol": splits.protocol, "folds": len(splits.folds), "fingerprint": splits.fingerprint},
+        "stages": [
+            {"name": r.name, "key": r.key, "cache_hit": r.cache_hit, "seconds": round(r.seconds, 4)} for r in records
+        ],
+        "total_seconds": round(time.perf_counter() - t_start, 4),
+        "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+    manifest_path = write_manifest(workdir, config.name, manifest)
+    context = RunContext(config=config, dataset=dataset, splits=splits, seed=config.seed, workdir=workdir)
+    return RunOutcome(results, records, manifest, manifest_path, context)
+
+
+def write_manifest(workdir: Path, study: str, manifest: dict[str, Any]) -> Path:
+    """Write the run manifest (JSON) atomically; ``latest.json`` points at the newest run."""
+    folder = workdir / "runs" / study
+    folder.mkdir(parents=True, exist_ok=True)
+    stamp = time.strftime("%Y%m%d-%H%M%S") + f"-{os.getpid()}"
+    path = folder / f"{stamp}.json"
+    text = json.dumps(manifest, indent=1, default=str)
+    for target in (path, folder / "latest.json"):
+        tmp = target.with_suffix(f".tmp{os.getpid()}")
+        tmp.write_text(text)
+        os.replace(tmp, target)
+    return path
+
+
+def load_latest_manifest(workdir: Path, study: str) -> dict[str, Any] | None:
+    path = workdir / "runs" / study / "latest.json"
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None

@@ -1,0 +1,73 @@
+"""The Stage protocol: one stage = one function with typed params and inputs declared by signature.
+
+A stage is a plain function::
+
+    @stage("baselines", version=1, params=BaselinesParams)
+    def baselines(ctx: RunContext, params: BaselinesParams, *, filter_selection: FilterResult | None = None):
+        ...
+
+Keyword-only arguments after ``*`` name the upstream stages whose results it consumes. An
+argument with a default (``None``) is an optional input: it is passed when that stage is part of
+the study, otherwise the default. No string wiring: the graph is read from the signature.
+A stage does no I/O of its own; it receives data (``ctx.dataset``) and returns a result.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict
+
+
+class StageParams(BaseModel):
+    """Base of every stage's parameters: strict (unknown key -> error) and immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, protected_namespaces=())
+
+
+@dataclass(frozen=True)
+class StageSpec:
+    """A registered stage: name, code version, params model, the function and its declared inputs."""
+
+    name: str
+    version: int
+    Params: type[StageParams]
+    fn: Callable[..., Any]
+    required: tuple[str, ...] = field(default=())
+    optional: tuple[str, ...] = field(default=())
+    description: str = ""
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        return self.required + self.optional
+
+
+def inputs_of(fn: Callable[..., Any]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """Required and optional upstream stage names from a stage function's keyword-only args."""
+    required, optional = [], []
+    for p in inspect.signature(fn).parameters.values():
+        if p.kind is inspect.Parameter.KEYWORD_ONLY:
+            (required if p.default is inspect.Parameter.empty else optional).append(p.name)
+    return tuple(required), tuple(optional)
+
+
+def stage(name: str, *, version: int, params: type[StageParams]) -> Callable[[Callable[..., Any]], StageSpec]:
+    """Decorator turning a function ``fn(ctx, params, *, upstream...) -> result`` into a StageSpec."""
+
+    def wrap(fn: Callable[..., Any]) -> StageSpec:
+        required, optional = inputs_of(fn)
+        doc = inspect.getdoc(fn) or ""
+        return StageSpec(
+            name=name,
+            version=version,
+            Params=params,
+            fn=fn,
+            required=required,
+            optional=optional,
+            description=doc.splitlines()[0] if doc else "",
+        )
+
+    return wrap

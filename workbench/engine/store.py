@@ -1,0 +1,123 @@
+"""Content-addressed result store under ``.workbench/cache/``.
+
+An entry is a folder named by its cache key holding ``result.joblib`` and ``meta.json``
+(stage, key, timings, SHA-256 of the result file). It is written completely under a temporary
+name in the same file system and then renamed into place: ``rename`` is atomic, so a reader sees
+either no entry or a whole one, never a half-written file — also when the writer is killed.
+Two writers of the same key race harmlessly: the loser's rename fails and its copy is dropped.
+On read the result file's hash is checked; an entry that fails the check is treated as a miss
+and removed.
+
+The cache holds only what this workbench wrote on this machine; it is read with joblib (pickle).
+Model artefacts meant to travel are exported separately with a verified format.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import joblib
+
+_RESULT = "result.joblib"
+_META = "meta.json"
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with path.open("rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+@dataclass(frozen=True)
+class StoreEntry:
+    key: str
+    meta: dict[str, Any]
+
+
+class ResultStore:
+    """A folder of immutable, content-addressed results."""
+
+    def __init__(self, root: str | Path):
+        self.root = Path(root)
+        self.tmp = self.root / "tmp"
+
+    def _dir(self, key: str) -> Path:
+        return self.root / key[:2] / key
+
+    def has(self, key: str) -> bool:
+        return self.meta(key) is not None
+
+    def meta(self, key: str) -> dict[str, Any] | None:
+        meta_path = self._dir(key) / _META
+        try:
+            return json.loads(meta_path.read_text())
+        except (OSError, ValueError):
+            return None
+
+    def get(self, key: str) -> Any:
+        """The stored result, or raise KeyError if absent or corrupt (a corrupt entry is removed)."""
+        entry = self._dir(key)
+        meta = self.meta(key)
+        result = entry / _RESULT
+        if meta is None or not result.exists():
+            raise KeyError(key)
+        if _sha256(result) != meta.get("sha256"):
+            shutil.rmtree(entry, ignore_errors=True)
+            raise KeyError(key)
+        try:
+            return joblib.load(result)
+        except Exception:  # unreadable despite the hash: drop it and recompute
+            shutil.rmtree(entry, ignore_errors=True)
+            raise KeyError(key) from None
+
+    def put(self, key: str, value: Any, meta: dict[str, Any] | None = None) -> None:
+        """Write ``value`` under ``key`` atomically (temp folder + rename)."""
+        final = self._dir(key)
+        if final.exists() and self.meta(key) is not None:
+            return
+        self.tmp.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f"{key[:12]}-{uuid.uuid4().hex[:8]}-", dir=self.tmp))
+        try:
+            joblib.dump(value, staging / _RESULT, compress=0)
+            record = {**(meta or {}), "key": key, "sha256": _sha256(staging / _RESULT), "written": time.time()}
+            meta_tmp = staging / (_META + ".tmp")
+            meta_tmp.write_text(json.dumps(record, indent=1, default=str))
+            with meta_tmp.open("rb") as fh:
+                os.fsync(fh.fileno())
+            os.replace(meta_tmp, staging / _META)
+            final.parent.mkdir(parents=True, exist_ok=True)
+            if final.exists():  # a stale or corrupt entry: replace it
+                shutil.rmtree(final, ignore_errors=True)
+            try:
+                os.rename(staging, final)
+            except OSError:
+                if self.meta(key) is None:  # lost a race to a broken writer: keep ours
+                    raise
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
+
+    def clean_tmp(self, older_than_s: float = 3600.0) -> int:
+        """Remove staging folders of writers that died (older than ``older_than_s``)."""
+        n = 0
+        if not self.tmp.exists():
+            return 0
+        now = time.time()
+        for d in self.tmp.iterdir():
+            try:
+                if now - d.stat().st_mtime > older_than_s:
+                    shutil.rmtree(d, ignore_errors=True)
+                    n += 1
+            except OSError:
+                pass
+        return n

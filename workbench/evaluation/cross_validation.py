@@ -1,0 +1,215 @@
+"""Fit a model on every shared fold and keep per-fold scores and out-of-fold predictions.
+
+Every stage that scores a model goes through :func:`cross_validate`, so every model sees the
+same folds (the precondition of the paired tests) and per-fold seeds are derived from the
+study seed, the model and the fold index only — results do not depend on the backend or on
+the number of workers.
+
+A regressor evaluated on a classification study is fitted on the continuous target (slip %)
+and its predictions are discretised by the study's class edges (paper 000's protocol), so it
+enters the same leaderboard and tests as the classifiers.
+"""
+
+from __future__ import annotations
+
+import time
+import zlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from workbench.data.splits import Splits
+from workbench.evaluation.models import ModelSpec, build_model, model_label
+
+
+@dataclass(frozen=True)
+class FoldScores:
+    """Per-fold results of one model on the shared folds.
+
+    ``oof[r, i]`` is the class code (index into ``labels``) predicted for row ``i`` in repeat
+    ``r`` when row ``i`` was in a test fold of that repeat, else -1. ``oof_value`` holds the
+    continuous prediction of regressors (NaN elsewhere).
+    """
+
+    label: str
+    spec: ModelSpec
+    metrics: dict[str, np.ndarray]
+    fit_seconds: np.ndarray
+    predict_seconds: np.ndarray
+    oof: np.ndarray | None
+    oof_value: np.ndarray | None
+    labels: tuple[str, ...] | None
+    features: tuple[str, ...]
+    n_train: np.ndarray = field(repr=False, default=None)
+    n_test: np.ndarray = field(repr=False, default=None)
+
+    def mean(self, metric: str) -> float:
+        return float(np.mean(self.metrics[metric]))
+
+    def std(self, metric: str) -> float:
+        return float(np.std(self.metrics[metric], ddof=1)) if len(self.metrics[metric]) > 1 else 0.0
+
+    def summary(self, metrics: tuple[str, ...] | None = None) -> dict[str, Any]:
+        names = metrics or tuple(self.metrics)
+        out: dict[str, Any] = {"model": self.label}
+        for m in names:
+            out[f"{m}_mean"] = self.mean(m)
+            out[f"{m}_std"] = self.std(m)
+        out["fit_seconds"] = float(np.mean(self.fit_seconds))
+        out["predict_seconds"] = float(np.mean(self.predict_seconds))
+        return out
+
+
+@dataclass(frozen=True)
+class _Job:
+    spec: ModelSpec
+    X: np.ndarray
+    y_fit: np.ndarray
+    train: np.ndarray
+    test: np.ndarray
+    seed: int
+    n_classes: int
+
+
+def fold_seed(study_seed: int, label: str, fold_index: int) -> int:
+    """Seed of one fit: a function of the study seed, the model label and the fold only."""
+    words = [study_seed, zlib.crc32(label.encode()), fold_index]
+    return int(np.random.SeedSequence(words).generate_state(1)[0] % (2**31 - 1))
+
+
+def _run_job(job: _Job) -> tuple[np.ndarray, float, float]:
+    est = build_model(job.spec, n_features=job.X.shape[1], n_classes=job.n_classes, seed=job.seed)
+    t0 = time.perf_counter()
+    est.fit(job.X[job.train], job.y_fit[job.train])
+    t1 = time.perf_counter()
+    pred = est.predict(job.X[job.test])
+    t2 = time.perf_counter()
+    return np.asarray(pred), t1 - t0, t2 - t1
+
+
+def _codes(values: np.ndarray, labels: tuple[str, ...]) -> np.ndarray:
+    lookup = {lab: i for i, lab in enumerate(labels)}
+    return np.fromiter((lookup.get(v, -1) for v in values.tolist()), dtype=np.int16, count=len(values))
+
+
+def discretise_codes(values: np.ndarray, edges: tuple[float, ...]) -> np.ndarray:
+    """Class code of each continuous value: code i when edges[i-1] <= v < edges[i] (numpy.digitize)."""
+    return np.digitize(np.asarray(values, float), np.asarray(edges, float), right=False).astype(np.int16)
+
+
+def cross_validate(
+    spec: ModelSpec | str,
+    dataset,
+    splits: Splits,
+    *,
+    executor=None,
+    seed: int = 0,
+    features: tuple[str, ...] | None = None,
+    folds: tuple[int, ...] | None = None,
+    on_done=None,
+) -> FoldScores:
+    """Fit ``spec`` on each shared fold of ``splits`` and score it on the fold's test rows.
+
+    Parameters
+    ----------
+    spec
+        Zoo model (name or :class:`ModelSpec`).
+    dataset
+        The study's :class:`~workbench.data.dataset.Dataset`.
+    features
+        Feature subset (default: all of the dataset's features).
+    folds
+        Indices of the folds to use (default: all).
+
+    Returns
+    -------
+    FoldScores
+        Classification studies: accuracy, kappa, weighted kappa, balanced accuracy, macro F1
+        per fold (plus MAE/RMSE when the model is a regressor on the continuous target).
+        Regression studies: MAE, RMSE, R^2.
+    """
+    from workbench.engine.executor import SerialExecutor
+    from workbench.stats.metrics import classification_scores, regression_scores
+
+    spec = ModelSpec.coerce(spec)
+    label = model_label(spec)
+    feats = tuple(features) if features is not None else tuple(dataset.features)
+    X = dataset.frame.loc[:, list(feats)].to_numpy(dtype=np.float64)
+    labels = tuple(dataset.classes) if dataset.classes else None
+    regressor_on_classes = dataset.task == "classification" and spec.task == "regression"
+    if regressor_on_classes:
+        if dataset.y_continuous is None or dataset.class_edges is None:
+            from workbench.errors import ConfigError
+
+            raise ConfigError(
+                f"model '{label}' is a regressor; a classification study needs a continuous target "
+                "(data.continuous_target) and class edges (data.labels.edges) to compare it with classifiers"
+            )
+        y_fit = dataset.y_continuous
+    else:
+        y_fit = dataset.y
+    y_true = dataset.y
+    fold_ids = tuple(range(len(splits.folds))) if folds is None else tuple(folds)
+    jobs = [
+        _Job(spec, X, y_fit, splits.folds[i].train, splits.folds[i].test, fold_seed(seed, label, i), len(labels or ()))
+        for i in fold_ids
+    ]
+    executor = executor or SerialExecutor()
+    outputs = executor.map(_run_job, jobs, on_done=on_done)
+
+    n_rep = max(f.repeat for f in splits.folds) + 1
+    metrics: dict[str, list[float]] = {}
+    oof = np.full((n_rep, splits.n_rows), -1, np.int16) if labels else None
+    oof_value = np.full((n_rep, splits.n_rows), np.nan, np.float32) if (regressor_on_classes or not labels) else None
+    for i, (pred, _, _) in zip(fold_ids, outputs, strict=True):
+        fold = splits.folds[i]
+        if labels:
+            if regressor_on_classes:
+                codes = discretise_codes(pred, dataset.class_edges)
+                oof_value[fold.repeat, fold.test] = pred
+                scores = classification_scores(y_true[fold.test], np.asarray(labels, object)[codes], labels)
+                scores.update(regression_scores(y_fit[fold.test], pred))
+            else:
+                codes = _codes(pred, labels)
+                scores = classification_scores(y_true[fold.test], pred, labels)
+            oof[fold.repeat, fold.test] = codes
+        else:
+            oof_value[fold.repeat, fold.test] = pred
+            scores = regression_scores(y_true[fold.test], pred)
+        for k, v in scores.items():
+            metrics.setdefault(k, []).append(float(v))
+    return FoldScores(
+        label=label,
+        spec=spec,
+        metrics={k: np.asarray(v) for k, v in metrics.items()},
+        fit_seconds=np.asarray([o[1] for o in outputs]),
+        predict_seconds=np.asarray([o[2] for o in outputs]),
+        oof=oof,
+        oof_value=oof_value,
+        labels=labels,
+        features=feats,
+        n_train=np.asarray([len(splits.folds[i].train) for i in fold_ids]),
+        n_test=np.asarray([len(splits.folds[i].test) for i in fold_ids]),
+    )
+
+
+def fit_predict_holdout(spec: ModelSpec | str, dataset, train: np.ndarray, test: np.ndarray, *, seed: int = 0,
+                        features: tuple[str, ...] | None = None):
+    """Fit once on ``train`` rows and predict ``test`` rows; returns (fitted estimator, predictions, seconds)."""
+    spec = ModelSpec.coerce(spec)
+    feats = tuple(features) if features is not None else tuple(dataset.features)
+    X = dataset.frame.loc[:, list(feats)].to_numpy(dtype=np.float64)
+    regressor_on_classes = dataset.task == "classification" and spec.task == "regression"
+    y_fit = dataset.y_continuous if regressor_on_classes else dataset.y
+    est = build_model(spec, n_features=X.shape[1], n_classes=len(dataset.classes or ()), seed=seed)
+    t0 = time.perf_counter()
+    est.fit(X[train], y_fit[train])
+    t1 = time.perf_counter()
+    pred = est.predict(X[test])
+    t2 = time.perf_counter()
+    if regressor_on_classes:
+        value = pred
+        pred = np.asarray(dataset.classes, object)[discretise_codes(pred, dataset.class_edges)]
+        return est, pred, value, (t1 - t0, t2 - t1)
+    return est, np.asarray(pred), None, (t1 - t0, t2 - t1)

@@ -1,0 +1,172 @@
+"""The model zoo: short names for the estimators the studies compare, with paper-faithful defaults.
+
+A study names a model by a string (``j48``) or a mapping
+``{name: j48, label: "J48 leaf 3", params: {min_samples_leaf: 3}}``; ``params`` go to the final
+estimator through ``set_params``. Defaults follow Weka where paper 001 used Weka:
+
+- ``j48``: C4.5-like tree: entropy criterion, at least 2 instances per leaf (Weka's -M 2).
+  scikit-learn's CART has no C4.5 pruning, so it is an approximation of J48, not J48.
+- ``svm`` (SMO-like): Weka's SMO default is a linear (degree-1 polynomial) kernel, C = 1, on
+  attributes normalised to [0, 1], pairwise multi-class: SVC(kernel="linear") after MinMaxScaler.
+- ``mlp``: one hidden layer of (n_features + n_classes) / 2 sigmoid units on standardised inputs
+  (Weka's 'a' default). Trained with Adam and early stopping rather than Weka's 500 epochs of
+  plain back-propagation, to keep 10x10 CV affordable.
+- ``random_forest``: 100 trees (Weka 3.8's default), all features considered at sqrt(p).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+from sklearn.base import BaseEstimator, clone
+from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassifier, RandomForestRegressor
+from sklearn.linear_model import LogisticRegression, Ridge
+from sklearn.naive_bayes import GaussianNB
+from sklearn.neighbors import KNeighborsClassifier
+from sklearn.neural_network import MLPClassifier, MLPRegressor
+from sklearn.pipeline import Pipeline
+from sklearn.preprocessing import MinMaxScaler, StandardScaler
+from sklearn.svm import SVC, SVR
+from sklearn.tree import DecisionTreeClassifier, DecisionTreeRegressor
+
+from workbench.errors import ConfigError
+
+
+def _scaled(est: BaseEstimator, scaler: BaseEstimator | None = None) -> Pipeline:
+    return Pipeline([("scale", scaler or StandardScaler()), ("model", est)])
+
+
+def _zero_r(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
+    from workbench.estimators import ZeroRClassifier
+
+    return ZeroRClassifier()
+
+
+def _one_r(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
+    from workbench.estimators import OneRClassifier
+
+    return OneRClassifier()
+
+
+def _gpr(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+
+    kernel = ConstantKernel(1.0) * RBF(length_scale=[1.0] * n_features) + WhiteKernel(0.1)
+    return _scaled(GaussianProcessRegressor(kernel=kernel, normalize_y=True, random_state=seed))
+
+
+def _krr(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
+    from sklearn.kernel_ridge import KernelRidge
+
+    return _scaled(KernelRidge(kernel="rbf", alpha=0.1, gamma=1.0 / max(n_features, 1)))
+
+
+#: name -> (factory(n_features, n_classes, seed), task)
+ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
+    "zero_r": (_zero_r, "classification"),
+    "one_r": (_one_r, "classification"),
+    "j48": (
+        lambda p, k, s: DecisionTreeClassifier(criterion="entropy", min_samples_leaf=2, random_state=s),
+        "classification",
+    ),
+    "decision_tree": (lambda p, k, s: DecisionTreeClassifier(random_state=s), "classification"),
+    "random_forest": (lambda p, k, s: RandomForestClassifier(n_estimators=100, random_state=s, n_jobs=1), "classification"),
+    "svm": (lambda p, k, s: _scaled(SVC(kernel="linear", C=1.0, random_state=s), MinMaxScaler()), "classification"),
+    "svm_rbf": (lambda p, k, s: _scaled(SVC(kernel="rbf", C=1.0, gamma="scale", random_state=s)), "classification"),
+    "mlp": (
+        lambda p, k, s: _scaled(
+            MLPClassifier(
+                hidden_layer_sizes=(max(1, (p + k) // 2),),
+                activation="logistic",
+                early_stopping=True,
+                max_iter=300,
+                random_state=s,
+            )
+        ),
+        "classification",
+    ),
+    "gradient_boosting": (lambda p, k, s: HistGradientBoostingClassifier(random_state=s), "classification"),
+    "knn": (lambda p, k, s: _scaled(KNeighborsClassifier(n_neighbors=5)), "classification"),
+    "logistic": (lambda p, k, s: _scaled(LogisticRegression(max_iter=1000)), "classification"),
+    "naive_bayes": (lambda p, k, s: GaussianNB(), "classification"),
+    # regressors (continuous slip)
+    "gpr": (_gpr, "regression"),
+    "svr": (lambda p, k, s: _scaled(SVR(kernel="rbf", C=10.0, epsilon=1.0)), "regression"),
+    "krr": (_krr, "regression"),
+    "ridge": (lambda p, k, s: _scaled(Ridge(alpha=1.0)), "regression"),
+    "random_forest_regressor": (
+        lambda p, k, s: RandomForestRegressor(n_estimators=100, random_state=s, n_jobs=1),
+        "regression",
+    ),
+    "tree_regressor": (lambda p, k, s: DecisionTreeRegressor(min_samples_leaf=5, random_state=s), "regression"),
+    "mlp_regressor": (
+        lambda p, k, s: _scaled(MLPRegressor(hidden_layer_sizes=(16,), early_stopping=True, max_iter=500, random_state=s)),
+        "regression",
+    ),
+}
+
+
+class ModelSpec(BaseModel):
+    """One model of a study: a zoo name, an optional display label, and parameter overrides."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    name: str
+    label: str | None = None
+    params: dict[str, Any] = Field(default_factory=dict)
+
+    @field_validator("name")
+    @classmethod
+    def _known(cls, v: str) -> str:
+        if v not in ZOO:
+            import difflib
+
+            hint = difflib.get_close_matches(v, list(ZOO), n=1)
+            raise ValueError(
+                f"unknown model {v!r}" + (f"; did you mean {hint[0]!r}?" if hint else "") + f" Known: {', '.join(ZOO)}"
+            )
+        return v
+
+    @classmethod
+    def coerce(cls, value: Any) -> ModelSpec:
+        return value if isinstance(value, ModelSpec) else cls(name=value) if isinstance(value, str) else cls(**value)
+
+    @property
+    def task(self) -> str:
+        return ZOO[self.name][1]
+
+
+def model_label(spec: ModelSpec) -> str:
+    """The display name: the label, else the zoo name with its overrides (``j48[min_samples_leaf=3]``)."""
+    if spec.label:
+        return spec.label
+    if not spec.params:
+        return spec.name
+    return spec.name + "[" + ",".join(f"{k}={v}" for k, v in sorted(spec.params.items())) + "]"
+
+
+def _set_final(est: BaseEstimator, params: dict[str, Any]) -> BaseEstimator:
+    target = est.steps[-1][1] if isinstance(est, Pipeline) else est
+    valid = target.get_params(deep=False)
+    for key in params:
+        if key not in valid:
+            import difflib
+
+            hint = difflib.get_close_matches(key, list(valid), n=1)
+            raise ConfigError(
+                f"model parameter {key!r} is not a parameter of {type(target).__name__}"
+                + (f"; did you mean {hint[0]!r}?" if hint else "")
+            )
+    target.set_params(**params)
+    return est
+
+
+def build_model(spec: ModelSpec | str, *, n_features: int, n_classes: int = 0, seed: int = 0) -> BaseEstimator:
+    """A fresh, unfitted estimator for ``spec`` (seeded)."""
+    spec = ModelSpec.coerce(spec)
+    factory, _ = ZOO[spec.name]
+    est = factory(n_features, n_classes, seed)
+    return clone(_set_final(est, dict(spec.params)))
