@@ -43,3 +43,31 @@ def make_toy_dataset(n_per_class: int = 40, n_runs: int = 6, seed: int = 0) -> D
 @pytest.fixture
 def toy_dataset() -> Dataset:
     return make_toy_dataset()
+
+
+def make_toy_context(dataset: Dataset | None = None, *, protocol: str = "repeated_kfold", n_splits: int = 3,
+                     n_repeats: int = 2, seed: int = 0, workdir=None, n_jobs: int = 1, **split_kw):
+    """A RunContext over a toy dataset, for calling one stage directly in a test."""
+    from pathlib import Path
+
+    from workbench.config import SplitConfig, parse_study
+    from workbench.data.splits import make_splits
+    from workbench.engine.context import RunContext
+    from workbench.engine.executor import JoblibExecutor
+
+    dataset = dataset or make_toy_dataset()
+    split_cfg = SplitConfig(protocol=protocol, n_splits=n_splits, n_repeats=n_repeats, **split_kw)
+    config = parse_study(
+        {"name": "toy", "seed": seed, "data": {"source": "table", "path": "toy.csv", "target": dataset.target},
+         "splits": split_cfg.model_dump()},
+        "toy.yaml",
+        {},
+    )
+    splits = make_splits(split_cfg, dataset.y, seed=seed, groups=dataset.groups, task=dataset.task)
+    return RunContext(config=config, dataset=dataset, splits=splits, seed=seed, executor=JoblibExecutor(n_jobs),
+                      workdir=Path(workdir) if workdir else Path(".workbench-test"))
+
+
+@pytest.fixture
+def toy_context(tmp_path):
+    return make_toy_context(workdir=tmp_path)

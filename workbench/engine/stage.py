@@ -44,6 +44,10 @@ class StageSpec:
     def inputs(self) -> tuple[str, ...]:
         return self.required + self.optional
 
+    def __call__(self, ctx: Any, params: StageParams | None = None, **inputs: Any) -> Any:
+        """Run the stage directly (tests, notebooks): ``STAGE(ctx, Params(...), upstream=result)``."""
+        return self.fn(ctx, params if params is not None else self.Params(), **inputs)
+
 
 def inputs_of(fn: Callable[..., Any]) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """Required and optional upstream stage names from a stage function's keyword-only args."""
