@@ -1,0 +1,7 @@
+"""scikit-learn-compatible estimators: Weka-style baselines and the discretised regressor."""
+
+from workbench.estimators.discretised import DiscretisedRegressor, discretise
+from workbench.estimators.one_r import OneRClassifier, OneRRule
+from workbench.estimators.zero_r import ZeroRClassifier
+
+__all__ = ["DiscretisedRegressor", "OneRClassifier", "OneRRule", "ZeroRClassifier", "discretise"]
