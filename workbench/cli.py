@@ -70,6 +70,23 @@ def cmd_report(args) -> int:
     return 0
 
 
+def cmd_run_all(args) -> int:
+    from workbench.report.build import run_all
+
+    studies = list(args.studies) or sorted(Path(args.pipelines).glob("*.yaml"))
+    if not studies:
+        from workbench.errors import ConfigError
+
+        raise ConfigError(f"no study files given and none found in {args.pipelines}/")
+    progress = _progress(args)
+    try:
+        index = run_all(studies, Path(args.out), progress=progress, quiet=args.quiet)
+    finally:
+        progress.close()
+    _say(args, f"index written: {index}")
+    return 0
+
+
 def cmd_list(args) -> int:
     from workbench.stages import REGISTRY
 
@@ -127,6 +144,13 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", default="reports", help="reports folder (default: reports)")
     rep.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
     rep.set_defaults(func=cmd_report)
+
+    ra = sub.add_parser("run-all", help="run and render every study, then reports/index.html")
+    ra.add_argument("studies", nargs="*", type=Path, help="study files (default: pipelines/*.yaml)")
+    ra.add_argument("--pipelines", default=str(PIPELINES))
+    ra.add_argument("--out", default="reports", help="reports folder (default: reports)")
+    ra.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
+    ra.set_defaults(func=cmd_run_all)
 
     v = sub.add_parser("validate", help="check a study file and its stage graph without running it")
     v.add_argument("study", type=Path)

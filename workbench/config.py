@@ -43,7 +43,7 @@ class Strict(BaseModel):
 class FeatureRecipe(Strict):
     """How raw single-wheel streams become the modelling table (paper 000 eqs. 23-26)."""
 
-    variance_window: int = Field(50, ge=2, le=10_000, description="N_w, samples in the sliding variance")
+    variance_window: int = Field(30, ge=2, le=10_000, description="N_w, samples in the sliding variance")
     features: tuple[str, ...] = ("torque_abs", "var_accel_x", "var_gyro_y", "var_accel_z")
 
 

@@ -1,0 +1,131 @@
+"""Slip class labels (papers 000/001) and the embedding class proposed by paper 001.
+
+Three classes from the logged slip (percent) by edges ``(30, 60)`` (paper 000 sec. 2 and 5.2):
+each bin is closed on the left and open on the right, so
+
+* ``low``:      slip <  30
+* ``moderate``: 30 <= slip < 60
+* ``high``:     slip >= 60
+
+(an edge value belongs to the class above it). Edges and names are configurable; ``k`` edges give
+``k + 1`` classes.
+
+Four-class variant: ``embedded`` (paper 001 sec. V.B.3 and VI) is derived from the raw streams of a
+run, because the logged slip of an embedded wheel reads ~0 % (both velocities ~0). The rule:
+
+1. *stall candidate* sample: ``|torque| >= torque_fraction * torque_ref`` and
+   ``|omega_wheel| <= omega_stall`` -- the motor is at its limit and the wheel is not turning.
+   ``torque_ref`` is ``torque_limit`` if given, otherwise the run's ``torque_quantile`` quantile
+   of ``|torque|`` (the plateau a stall produces);
+2. a contiguous stretch of candidates lasting at least ``min_duration`` seconds is *embedded* when
+   the logged slip reached ``high_slip`` or more within ``lookback`` seconds before the stretch
+   starts (the high-slip episode that precedes embedding);
+3. embedded samples get the label ``embedded`` whatever their logged slip.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from workbench.errors import ConfigError, DataError
+
+
+@dataclass(frozen=True)
+class EmbeddingRule:
+    """Parameters of the embedding rule (module docstring)."""
+
+    torque_fraction: float = 0.9
+    torque_limit: float | None = None
+    torque_quantile: float = 0.99
+    omega_stall: float = 0.05  # rad/s
+    min_duration: float = 0.2  # s
+    high_slip: float = 90.0  # percent
+    lookback: float = 3.0  # s
+
+
+@dataclass(frozen=True)
+class LabelConfig:
+    """Class edges (percent), class names, and whether to add the ``embedded`` class."""
+
+    edges: tuple[float, ...] = (30.0, 60.0)
+    names: tuple[str, ...] = ("low", "moderate", "high")
+    embedded: bool = False
+    embedding: EmbeddingRule = EmbeddingRule()
+
+    def __post_init__(self) -> None:
+        if len(self.names) != len(self.edges) + 1:
+            raise ConfigError(f"{len(self.edges)} edges need {len(self.edges) + 1} class names, got {list(self.names)}",
+                              location="labels.names")
+        if list(self.edges) != sorted(self.edges) or len(set(self.edges)) != len(self.edges):
+            raise ConfigError(f"class edges must be strictly increasing, got {list(self.edges)}", location="labels.edges")
+        if self.embedded and "embedded" in self.names:
+            raise ConfigError("'embedded' is reserved for the embedding class", location="labels.names")
+
+    def class_names(self) -> list[str]:
+        return list(self.names) + (["embedded"] if self.embedded else [])
+
+
+def slip_classes(slip: np.ndarray | pd.Series, edges: tuple[float, ...] = (30.0, 60.0),
+                 names: tuple[str, ...] = ("low", "moderate", "high")) -> np.ndarray:
+    """Class name per sample: bins closed on the left, ``[-inf, e1), [e1, e2), ..., [ek, inf)``.
+
+    Parameters
+    ----------
+    slip : array_like
+        Slip in percent.
+    edges, names : tuple
+        ``len(names) == len(edges) + 1``.
+    """
+    if len(names) != len(edges) + 1:
+        raise ConfigError(f"{len(edges)} edges need {len(edges) + 1} names, got {list(names)}", location="labels")
+    s = np.asarray(slip, dtype=float)
+    if np.isnan(s).any():
+        raise DataError(f"slip has {int(np.isnan(s).sum())} NaN value(s); clean the data first", location="slip")
+    idx = np.searchsorted(np.asarray(edges, dtype=float), s, side="right")
+    return np.asarray(names, dtype=object)[idx]
+
+
+def embedded_mask(run: pd.DataFrame, rule: EmbeddingRule = EmbeddingRule()) -> np.ndarray:
+    """Boolean mask of embedded samples of one raw run (rule in the module docstring).
+
+    Needs columns ``t``, ``torque``, ``omega_wheel``, ``slip`` (percent).
+    """
+    missing = sorted({"t", "torque", "omega_wheel", "slip"} - set(run.columns))
+    if missing:
+        raise DataError(f"embedding rule needs column(s) {missing}")
+    t = run["t"].to_numpy(dtype=float)
+    tq = np.abs(run["torque"].to_numpy(dtype=float))
+    om = np.abs(run["omega_wheel"].to_numpy(dtype=float))
+    slip = run["slip"].to_numpy(dtype=float)
+    if len(t) == 0:
+        return np.zeros(0, dtype=bool)
+    ref = rule.torque_limit if rule.torque_limit is not None else float(np.quantile(tq, rule.torque_quantile))
+    cand = (tq >= rule.torque_fraction * ref) & (om <= rule.omega_stall)
+    mask = np.zeros(len(t), dtype=bool)
+    if not cand.any():
+        return mask
+    # Contiguous candidate stretches from the edges of the 0/1 sequence.
+    edges = np.diff(np.concatenate([[0], cand.astype(np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    for a, b in zip(starts, stops, strict=True):
+        if t[b - 1] - t[a] + _dt(t) < rule.min_duration:
+            continue
+        before = (t >= t[a] - rule.lookback) & (t < t[a])
+        if before.any() and slip[before].max() >= rule.high_slip:
+            mask[a:b] = True
+    return mask
+
+
+def _dt(t: np.ndarray) -> float:
+    return float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+
+
+def add_labels(run: pd.DataFrame, config: LabelConfig = LabelConfig()) -> pd.Series:
+    """Labels of one raw run: slip classes, overridden by ``embedded`` when ``config.embedded``."""
+    labels = slip_classes(run["slip"].to_numpy(), config.edges, config.names)
+    if config.embedded:
+        labels = np.where(embedded_mask(run, config.embedding), "embedded", labels)
+    return pd.Series(labels, index=run.index, name="label", dtype=object)
