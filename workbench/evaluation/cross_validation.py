@@ -43,6 +43,8 @@ class FoldScores:
     features: tuple[str, ...]
     n_train: np.ndarray = field(repr=False, default=None)
     n_test: np.ndarray = field(repr=False, default=None)
+    fold_ids: tuple[int, ...] = ()
+    """Indices into ``splits.folds`` of the folds scored, in the order of the per-fold arrays."""
 
     def mean(self, metric: str) -> float:
         return float(np.mean(self.metrics[metric]))
@@ -191,6 +193,7 @@ def cross_validate(
         features=feats,
         n_train=np.asarray([len(splits.folds[i].train) for i in fold_ids]),
         n_test=np.asarray([len(splits.folds[i].test) for i in fold_ids]),
+        fold_ids=fold_ids,
     )
 
 

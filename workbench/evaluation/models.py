@@ -81,6 +81,7 @@ ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
             MLPClassifier(
                 hidden_layer_sizes=(max(1, (p + k) // 2),),
                 activation="logistic",
+                learning_rate_init=0.01,
                 early_stopping=True,
                 max_iter=300,
                 random_state=s,
