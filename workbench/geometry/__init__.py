@@ -1,0 +1,1 @@
+"""Planar rover path geometry: planned arcs and slip-corrected paths (paper 002 sec. 4.2)."""
