@@ -1,0 +1,414 @@
+"""Significance: are the candidate models really different? (paper 001, sections V.B.2 and VI).
+
+Every candidate's per-fold scores come from the *shared* folds: the FoldScores of ``baselines``
+and ``tuning`` are reused as they are (no refit), extra ``models`` are cross-validated on the
+same folds. On those paired scores the stage runs
+
+- the corrected resampled t-test [NB2003]_ on every pair (``n_test/n_train`` from the shared
+  folds), Holm-corrected as one family, tabulated as a win/tie/loss matrix (Weka Experimenter's
+  ``v``/``*`` marks against a baseline are kept too) and a ranking with the group of models
+  statistically indistinguishable from the best (:func:`~workbench.stats.rank_models`);
+- McNemar's test [Diet1998]_ on the untouched test set when the protocol has one: each model is
+  fitted once on ``splits.train`` and predicts ``splits.test``, so the predictions are paired;
+- optionally Alpaydin's 5x2cv F-test [Alp1999]_, which needs its own five repetitions of
+  2-fold CV over the pool rows (10 extra fits per model, hence off by default).
+
+A regressor in ``models`` is discretised onto the classes by
+:func:`~workbench.evaluation.cross_validate`, so classifier-vs-regressor pairs go through the
+same tests.
+
+References
+----------
+.. [NB2003] C. Nadeau and Y. Bengio, "Inference for the generalization error", Machine
+   Learning 52(3):239-281, 2003.
+.. [Diet1998] T. G. Dietterich, "Approximate statistical tests for comparing supervised
+   classification learning algorithms", Neural Computation 10(7):1895-1923, 1998.
+.. [Alp1999] E. Alpaydin, "Combined 5 x 2 cv F test for comparing supervised classification
+   learning algorithms", Neural Computation 11(8):1885-1892, 1999.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+import pandas as pd
+from pydantic import Field, field_validator
+from sklearn.model_selection import RepeatedKFold, RepeatedStratifiedKFold, StratifiedGroupKFold
+
+from workbench.data.splits import Fold, Splits
+from workbench.engine.stage import StageParams, stage
+from workbench.errors import ConfigError, DataError
+from workbench.evaluation import FoldScores, ModelSpec, cross_validate, fit_predict_holdout, model_label
+from workbench.stats import (
+    HIGHER_IS_BETTER,
+    WinTieLoss,
+    adjust_pvalues,
+    all_pairs,
+    baseline_marks,
+    corrected_ttest,
+    five_by_two_f_test,
+    mcnemar_test,
+    rank_models,
+    win_tie_loss_from_pairs,
+)
+
+MCNEMAR_COLUMNS = [
+    "model_a", "model_b", "accuracy_a", "accuracy_b", "b", "c", "statistic", "p", "p_adjusted",
+    "significant", "winner", "method", "n",
+]
+
+
+class SignificanceParams(StageParams):
+    """Parameters of the significance stage.
+
+    Attributes
+    ----------
+    models
+        Extra models (zoo names or ``{name, label, params}``) cross-validated on the shared folds
+        and added to the candidates from ``baselines``/``tuning``. A regressor is discretised
+        onto the classes.
+    metric
+        Primary metric: decides the "best" model, the ranking and the McNemar/decision context.
+    extra_metrics
+        Further metrics the whole all-pairs analysis is repeated on (paper 001 reports kappa
+        next to accuracy). A metric some candidate lacks is skipped with a note.
+    alpha
+        Level applied to the adjusted p-values.
+    correction
+        Multiple-comparison correction of each family of tests (Holm by default).
+    baseline
+        Model the Weka-style ``v``/``*`` marks are relative to (default: the first candidate,
+        as Weka's first column).
+    mcnemar
+        Run McNemar's test on the held-out test set (only when the protocol has one).
+    five_by_two
+        Run Alpaydin's 5x2cv F-test on its own 5 x 2-fold CV of the pool rows (10 fits per model).
+    """
+
+    models: tuple[ModelSpec, ...] = ()
+    metric: str = "accuracy"
+    extra_metrics: tuple[str, ...] = ("kappa",)
+    alpha: float = Field(0.05, gt=0, lt=1)
+    correction: Literal["holm", "bonferroni", "bh", "none"] = "holm"
+    baseline: str | None = None
+    mcnemar: bool = True
+    five_by_two: bool = False
+
+    @field_validator("models", mode="before")
+    @classmethod
+    def _coerce_models(cls, value: Any) -> Any:
+        if isinstance(value, str | dict | ModelSpec):
+            value = [value]
+        return tuple(ModelSpec.coerce(v) for v in value)
+
+
+@dataclass(frozen=True)
+class MetricComparison:
+    """All-pairs comparison of the candidates on one metric.
+
+    Attributes
+    ----------
+    metric, higher_is_better
+        The per-fold score compared and its direction.
+    pairs
+        :func:`~workbench.stats.all_pairs` table (corrected t-test, adjusted p, winner).
+    wtl
+        Win/tie/loss matrix and counts built from ``pairs``.
+    ranking
+        :func:`~workbench.stats.rank_models` table (best first; ``p_vs_best`` adjusted over the
+        ``m - 1`` comparisons with the best; ``in_best_group``; ``letters``).
+    marks
+        Weka-style marks against ``baseline``: ``"v"`` significantly better, ``"*"`` worse.
+    best
+        Label with the best mean.
+    best_group
+        Labels statistically indistinguishable from the best (best included).
+    """
+
+    metric: str
+    higher_is_better: bool
+    pairs: pd.DataFrame
+    wtl: WinTieLoss
+    ranking: pd.DataFrame
+    marks: pd.Series
+    baseline: str
+    best: str
+    best_group: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class SignificanceResult:
+    """Everything the significance section, decision and error analysis need.
+
+    Attributes
+    ----------
+    labels
+        Candidate labels in comparison order (baselines, then tuning, then extra models).
+    scores, specs
+        Per-candidate FoldScores on the shared folds and ModelSpecs.
+    source
+        Where each candidate came from: ``"baselines"``, ``"tuning"`` or ``"models"``.
+    metric, alpha, correction, test_train_ratio
+        The settings the tests used.
+    comparisons
+        Metric name -> :class:`MetricComparison` (the primary metric first).
+    mcnemar
+        McNemar table over all pairs on the test set (Holm-adjusted), or None.
+    test_predictions
+        Label -> predicted class labels on ``splits.test`` (McNemar's inputs), or empty.
+    test_rows
+        Row positions of the test set, or None.
+    five_by_two
+        Metric -> all-pairs table of the 5x2cv F-test, or empty.
+    five_by_two_scores
+        Label -> metric -> (5, 2) per-fold scores of the 5x2 CV.
+    timings
+        Seconds spent per step (``collect``, ``tests``, ``mcnemar``, ``five_by_two``).
+    notes
+        What was reused, refitted or skipped, and why.
+    """
+
+    labels: tuple[str, ...]
+    scores: dict[str, FoldScores]
+    specs: dict[str, ModelSpec]
+    source: dict[str, str]
+    metric: str
+    alpha: float
+    correction: str
+    test_train_ratio: float
+    comparisons: dict[str, MetricComparison]
+    mcnemar: pd.DataFrame | None = None
+    test_predictions: dict[str, np.ndarray] = field(default_factory=dict)
+    test_rows: np.ndarray | None = None
+    five_by_two: dict[str, pd.DataFrame] = field(default_factory=dict)
+    five_by_two_scores: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+
+    @property
+    def primary(self) -> MetricComparison:
+        """The comparison on the primary metric."""
+        return self.comparisons[self.metric]
+
+
+def holdout_seed(ctx: Any, label: str) -> int:
+    """Seed of the single train -> test fit of a model (shared by McNemar here and the decision's refit)."""
+    return ctx.seed_for("holdout", label)
+
+
+def _upstream_scores(upstream: Any, name: str) -> tuple[dict[str, FoldScores], dict[str, ModelSpec]]:
+    """Label -> FoldScores and label -> ModelSpec of an upstream result.
+
+    Reads ``upstream.scores`` (the agreed attribute; ``tuned_scores`` is accepted as well for
+    the tuning stage). ModelSpecs come from ``upstream.specs`` when it is a mapping by label,
+    else from each FoldScores' own ``spec`` (the spec it was cross-validated with).
+    """
+    if upstream is None:
+        return {}, {}
+    scores = getattr(upstream, "scores", None)
+    if scores is None:
+        scores = getattr(upstream, "tuned_scores", None)
+    if not isinstance(scores, Mapping):
+        raise ConfigError(
+            f"stage 'significance': upstream '{name}' result has no 'scores' mapping (label -> FoldScores); "
+            f"got {type(upstream).__name__}"
+        )
+    specs = getattr(upstream, "specs", None)
+    specs = specs if isinstance(specs, Mapping) else {}
+    return dict(scores), {k: specs.get(k, scores[k].spec) for k in scores}
+
+
+def _check_same_folds(label: str, fs: FoldScores, splits: Splits, metric: str) -> None:
+    n = len(splits.folds)
+    values = fs.metrics.get(metric)
+    if values is not None and len(values) != n:
+        raise DataError(
+            f"stage 'significance': model '{label}' has {len(values)} per-fold scores, the shared folds number {n}; "
+            "paired tests need every model on the same folds (was it evaluated with other splits?)"
+        )
+    if fs.n_test is not None and not np.array_equal(np.asarray(fs.n_test), [len(f.test) for f in splits.folds]):
+        raise DataError(
+            f"stage 'significance': model '{label}' was scored on folds whose test sizes differ from the shared "
+            "folds; paired tests need every model on the same folds"
+        )
+
+
+def _compare(scores: dict[str, FoldScores], metric: str, params: SignificanceParams, ratio: float,
+             baseline: str) -> MetricComparison:
+    hib = HIGHER_IS_BETTER.get(metric, True)
+    per_fold = {label: fs.metrics[metric] for label, fs in scores.items()}
+    kw = dict(test_train_ratio=ratio)
+    pairs = all_pairs(per_fold, corrected_ttest, params.alpha, params.correction, hib, **kw)
+    wtl = win_tie_loss_from_pairs(pairs, list(per_fold))
+    ranking = rank_models(per_fold, corrected_ttest, params.alpha, params.correction, hib, **kw)
+    marks = baseline_marks(per_fold, baseline, corrected_ttest, params.alpha, params.correction, hib, **kw)
+    best = str(ranking.index[0])
+    group = tuple(str(m) for m in ranking.index[ranking["in_best_group"].to_numpy()])
+    return MetricComparison(metric, hib, pairs, wtl, ranking, marks, baseline, best, group)
+
+
+def _holdout_job(job: tuple) -> tuple[np.ndarray, float]:
+    spec, dataset, train, test, seed, features = job
+    _, pred, _, (fit_s, _) = fit_predict_holdout(spec, dataset, train, test, seed=seed, features=features)
+    return np.asarray(pred, dtype=object), fit_s
+
+
+def _mcnemar_table(y_test: np.ndarray, preds: dict[str, np.ndarray], params: SignificanceParams) -> pd.DataFrame:
+    labels = list(preds)
+    rows = []
+    for i, a in enumerate(labels):
+        for b in labels[i + 1:]:
+            res = mcnemar_test(y_test, preds[a], preds[b])
+            rows.append([a, b, float(np.mean(preds[a] == y_test)), float(np.mean(preds[b] == y_test)),
+                         res.b, res.c, res.statistic, res.p_value, np.nan, False, None, res.method, res.n])
+    table = pd.DataFrame(rows, columns=MCNEMAR_COLUMNS)
+    if len(table):
+        table["p_adjusted"] = adjust_pvalues(table["p"].to_numpy(), params.correction)
+        table["significant"] = table["p_adjusted"] < params.alpha
+        winner = np.where(table["b"] > table["c"], table["model_a"], table["model_b"]).astype(object)
+        winner[~table["significant"].to_numpy() | (table["b"] == table["c"]).to_numpy()] = None
+        table["winner"] = pd.Series(winner, index=table.index, dtype=object)
+    return table
+
+
+def five_by_two_splits(ctx: Any) -> Splits:
+    """Five repetitions of stratified 2-fold CV over the pool rows, seeded by ``ctx.seed_for("five_by_two")``.
+
+    Alpaydin's test needs exactly 5 x 2 folds, which the study's shared folds generally are not;
+    these folds are shared by every model of this test. With a group-aware protocol whole runs
+    stay together (StratifiedGroupKFold), since row-level halves of autocorrelated runs leak.
+    """
+    ds, splits = ctx.dataset, ctx.splits
+    pool = np.asarray(splits.pool)
+    y = ds.y[pool]
+    seed = ctx.seed_for("five_by_two")
+    folds: list[Fold] = []
+    if splits.grouped and ds.groups is not None:
+        groups = ds.groups[pool]
+        if len(np.unique(groups)) < 2:
+            raise ConfigError("significance.five_by_two: grouped 2-fold CV needs at least 2 groups in the pool")
+        for r in range(5):
+            cv = StratifiedGroupKFold(n_splits=2, shuffle=True, random_state=(seed + r) % (2**32))
+            for k, (tr, te) in enumerate(cv.split(pool, y if ds.task == "classification" else None, groups)):
+                folds.append(Fold(r, k, pool[tr], pool[te]))
+    else:
+        cv = (RepeatedStratifiedKFold if ds.task == "classification" else RepeatedKFold)(
+            n_splits=2, n_repeats=5, random_state=seed % (2**32))
+        for i, (tr, te) in enumerate(cv.split(np.zeros(len(pool)), y)):
+            folds.append(Fold(i // 2, i % 2, pool[tr], pool[te]))
+    return Splits("5x2cv", tuple(folds), splits.n_rows, 2, 5, pool, grouped=splits.grouped)
+
+
+@stage("significance", version=1, params=SignificanceParams)
+def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None) -> SignificanceResult:
+    """Corrected resampled t-tests (Holm), win/tie/loss, best group, McNemar and 5x2cv F over all candidates."""
+    ds, splits = ctx.dataset, ctx.splits
+    notes: list[str] = []
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+
+    scores: dict[str, FoldScores] = {}
+    specs: dict[str, ModelSpec] = {}
+    source: dict[str, str] = {}
+    for name, upstream in (("baselines", baselines), ("tuning", tuning)):
+        up_scores, up_specs = _upstream_scores(upstream, name)
+        for label, fs in up_scores.items():
+            if label in scores:
+                notes.append(f"'{label}' appears in both baselines and {name}; the {source[label]} scores are used.")
+                continue
+            scores[label], specs[label], source[label] = fs, up_specs[label], name
+        if up_scores:
+            notes.append(f"Reused the {name} stage's scores of {len(up_scores)} model(s) on the shared folds "
+                         "(no refit).")
+    extra = [s for s in params.models if model_label(s) not in scores]
+    for s in params.models:
+        if model_label(s) in scores:
+            notes.append(f"Model '{model_label(s)}' in significance.models is already a candidate; not refitted.")
+    if extra:
+        n_fits = len(extra) * len(splits.folds)
+        with ctx.progress.task("significance: cross-validating extra models", n_fits) as advance:
+            for s in extra:
+                label = model_label(s)
+                scores[label] = cross_validate(s, ds, splits, executor=ctx.executor, seed=ctx.seed,
+                                               on_done=advance)
+                specs[label], source[label] = s, "models"
+        notes.append(f"Cross-validated {len(extra)} extra model(s) on the shared folds.")
+    if len(scores) < 2:
+        raise ConfigError(
+            f"stage 'significance': needs at least 2 models to compare, got {len(scores)} "
+            "(add the 'baselines' or 'tuning' stage, or list models under significance.models)"
+        )
+    for label, fs in scores.items():
+        _check_same_folds(label, fs, splits, params.metric)
+    missing = [label for label, fs in scores.items() if params.metric not in fs.metrics]
+    if missing:
+        have = sorted(set.intersection(*(set(fs.metrics) for fs in scores.values())))
+        raise ConfigError(
+            f"significance.metric: {params.metric!r} is not scored for {missing}; metrics every candidate has: {have}"
+        )
+    labels = tuple(scores)
+    baseline = params.baseline or labels[0]
+    if baseline not in scores:
+        raise ConfigError(f"significance.baseline: expected one of the candidates {list(labels)}, got {baseline!r}")
+    timings["collect"] = time.perf_counter() - t0
+
+    t1 = time.perf_counter()
+    ratio = splits.test_train_ratio
+    comparisons: dict[str, MetricComparison] = {}
+    for metric in dict.fromkeys((params.metric, *params.extra_metrics)):
+        lacking = [label for label, fs in scores.items() if metric not in fs.metrics]
+        if lacking:
+            notes.append(f"Metric '{metric}' skipped: not scored for {lacking}.")
+            continue
+        comparisons[metric] = _compare(scores, metric, params, ratio, baseline)
+    timings["tests"] = time.perf_counter() - t1
+
+    mcnemar = None
+    test_predictions: dict[str, np.ndarray] = {}
+    if params.mcnemar and splits.test is not None and ds.task == "classification":
+        t2 = time.perf_counter()
+        jobs = [(specs[lab], ds, splits.train, splits.test, holdout_seed(ctx, lab), scores[lab].features)
+                for lab in labels]
+        with ctx.progress.task("significance: fitting on train for McNemar", len(jobs)) as advance:
+            outputs = ctx.executor.map(_holdout_job, jobs, on_done=advance)
+        test_predictions = {lab: out[0] for lab, out in zip(labels, outputs, strict=True)}
+        y_test = np.asarray(ds.y[splits.test], dtype=object)
+        mcnemar = _mcnemar_table(y_test, test_predictions, params)
+        timings["mcnemar"] = time.perf_counter() - t2
+        notes.append(f"McNemar: every model fitted once on the {len(splits.train)} training rows and evaluated on the "
+                     f"{len(splits.test)} untouched test rows; p-values {params.correction}-adjusted over "
+                     f"{len(mcnemar)} pairs.")
+    elif params.mcnemar and splits.test is None:
+        notes.append(f"McNemar skipped: the '{splits.protocol}' protocol has no held-out test set.")
+
+    five: dict[str, pd.DataFrame] = {}
+    five_scores: dict[str, dict[str, np.ndarray]] = {}
+    if params.five_by_two:
+        t3 = time.perf_counter()
+        s52 = five_by_two_splits(ctx)
+        with ctx.progress.task("significance: 5x2cv", len(labels) * 10) as advance:
+            for lab in labels:
+                fs = cross_validate(specs[lab], ds, s52, executor=ctx.executor, seed=ctx.seed_for("five_by_two"),
+                                    features=scores[lab].features, on_done=advance)
+                five_scores[lab] = {m: np.asarray(v).reshape(5, 2) for m, v in fs.metrics.items()}
+        for metric in comparisons:
+            per = {lab: five_scores[lab][metric] for lab in labels}
+            five[metric] = all_pairs(per, five_by_two_f_test, params.alpha, params.correction,
+                                     HIGHER_IS_BETTER.get(metric, True))
+        timings["five_by_two"] = time.perf_counter() - t3
+        notes.append("5x2cv F-test: 5 repetitions of 2-fold CV over the pool rows"
+                     + (" (whole runs kept together)" if s52.grouped else "") + f", {len(labels) * 10} fits.")
+
+    return SignificanceResult(
+        labels=labels, scores=scores, specs=specs, source=source, metric=params.metric, alpha=params.alpha,
+        correction=params.correction, test_train_ratio=ratio, comparisons=comparisons, mcnemar=mcnemar,
+        test_predictions=test_predictions, test_rows=None if splits.test is None else np.asarray(splits.test),
+        five_by_two=five, five_by_two_scores=five_scores, timings=timings, notes=tuple(notes),
+    )
+
+
+STAGE = significance
