@@ -1,0 +1,126 @@
+/* Slip workbench report behaviour: sortable tables, client-side CSV, figure export, nav highlight.
+ * Vanilla JS, no network: everything works from a file:// URL. */
+(function () {
+  "use strict";
+
+  /* ---- tables: click a header to sort (numeric-aware), click again to reverse ---- */
+  function cellKey(td) {
+    // data-value holds the full-precision number; the shown text is rounded to `decimals`.
+    return td.hasAttribute("data-value") ? td.getAttribute("data-value") : td.textContent;
+  }
+  function isNumber(s) {
+    return s.trim() !== "" && !isNaN(Number(s));
+  }
+  function sortTable(table, col, th) {
+    var tbody = table.tBodies[0];
+    if (!tbody) return;
+    var rows = Array.prototype.slice.call(tbody.rows);
+    var keys = rows.map(function (r) { return r.cells[col] ? cellKey(r.cells[col]) : ""; });
+    var filled = keys.filter(function (k) { return k.trim() !== ""; });
+    var numeric = filled.length > 0 && filled.every(isNumber);
+    var dir = th.getAttribute("aria-sort") === "ascending" ? "descending" : "ascending";
+    var sign = dir === "ascending" ? 1 : -1;
+    var collator = new Intl.Collator(undefined, { numeric: true, sensitivity: "base" });
+    var order = rows.map(function (r, i) { return i; });
+    order.sort(function (a, b) {
+      var ka = keys[a], kb = keys[b];
+      var ea = ka.trim() === "", eb = kb.trim() === "";
+      if (ea || eb) return ea === eb ? a - b : (ea ? 1 : -1); // empty cells last, either direction
+      var c = numeric ? Number(ka) - Number(kb) : collator.compare(ka, kb);
+      return c === 0 ? a - b : sign * c; // stable
+    });
+    var frag = document.createDocumentFragment();
+    order.forEach(function (i) { frag.appendChild(rows[i]); });
+    tbody.appendChild(frag);
+    Array.prototype.forEach.call(table.tHead.rows[0].cells, function (h) { h.setAttribute("aria-sort", "none"); });
+    th.setAttribute("aria-sort", dir);
+  }
+
+  /* ---- CSV built from the table's full-precision data (RFC 4180 quoting) ---- */
+  function csvField(s, numericCell) {
+    // Spreadsheets run text cells starting with = + - @ as formulas: prefix a quote (OWASP).
+    if (!numericCell && /^[=+\-@\t\r]/.test(s)) s = "'" + s;
+    return /[",\r\n]/.test(s) ? '"' + s.replace(/"/g, '""') + '"' : s;
+  }
+  function tableCsv(table) {
+    var lines = [];
+    var head = Array.prototype.map.call(table.tHead.rows[0].cells, function (th) {
+      return csvField(th.getAttribute("data-name") || th.textContent, false);
+    });
+    lines.push(head.join(","));
+    Array.prototype.forEach.call(table.tBodies[0].rows, function (r) {
+      lines.push(Array.prototype.map.call(r.cells, function (td) {
+        return csvField(cellKey(td), td.hasAttribute("data-value"));
+      }).join(","));
+    });
+    return lines.join("\r\n") + "\r\n";
+  }
+  function download(name, blob) {
+    var a = document.createElement("a");
+    a.href = URL.createObjectURL(blob);
+    a.download = name;
+    document.body.appendChild(a);
+    a.click();
+    setTimeout(function () { URL.revokeObjectURL(a.href); a.remove(); }, 1000);
+  }
+  window.wbTableCsv = tableCsv; // for tests and the console
+
+  /* ---- navigation: highlight the section in view and the one clicked ---- */
+  function setActive(links, id) {
+    links.forEach(function (a) { a.classList.toggle("active", a.getAttribute("href") === "#" + id); });
+  }
+
+  document.addEventListener("DOMContentLoaded", function () {
+    document.querySelectorAll("table.wb-sortable").forEach(function (table) {
+      if (!table.tHead) return;
+      Array.prototype.forEach.call(table.tHead.rows[0].cells, function (th, col) {
+        th.addEventListener("click", function () { sortTable(table, col, th); });
+        th.addEventListener("keydown", function (e) {
+          if (e.key === "Enter" || e.key === " ") { e.preventDefault(); sortTable(table, col, th); }
+        });
+      });
+    });
+    document.querySelectorAll("button.wb-csv").forEach(function (btn) {
+      btn.addEventListener("click", function () {
+        var table = document.getElementById(btn.getAttribute("data-table"));
+        if (table) download(btn.getAttribute("data-filename"), new Blob([tableCsv(table)], { type: "text/csv" }));
+      });
+    });
+    document.querySelectorAll("button.wb-img").forEach(function (btn) {
+      btn.addEventListener("click", function () {
+        var gd = document.getElementById(btn.getAttribute("data-figure"));
+        if (gd && window.Plotly) {
+          window.Plotly.downloadImage(gd, { format: btn.getAttribute("data-format"),
+                                            filename: btn.getAttribute("data-filename") });
+        }
+      });
+    });
+    if (!window.Plotly) {
+      // plotly.min.js sits next to the study folders; say so instead of showing empty boxes.
+      document.querySelectorAll(".wb-plot").forEach(function (box) {
+        var p = document.createElement("p");
+        p.className = "wb-noplotly";
+        p.textContent = "Figure not shown: ../plotly.min.js was not found next to this report's folder.";
+        box.prepend(p);
+      });
+    }
+
+    var links = Array.prototype.slice.call(document.querySelectorAll(".wb-nav ul a"));
+    links.forEach(function (a) {
+      a.addEventListener("click", function () { setActive(links, a.getAttribute("href").slice(1)); });
+    });
+    if ("IntersectionObserver" in window) {
+      var visible = {};
+      var observer = new IntersectionObserver(function (entries) {
+        entries.forEach(function (e) { visible[e.target.id] = e.isIntersecting ? e.intersectionRect.top : null; });
+        var best = null;
+        document.querySelectorAll("section.wb-section").forEach(function (s) {
+          if (best === null && visible[s.id] !== null && visible[s.id] !== undefined) best = s.id;
+        });
+        if (best) setActive(links, best);
+      }, { rootMargin: "-60px 0px -55% 0px" });
+      document.querySelectorAll("section.wb-section").forEach(function (s) { observer.observe(s); });
+    }
+    if (location.hash) setActive(links, location.hash.slice(1));
+  });
+})();

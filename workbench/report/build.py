@@ -1,0 +1,418 @@
+"""Build reports from cached runs: ``reports/<study>/index.html`` and the study index.
+
+A report is rendered from the results of the study's latest run (its manifest in
+``.workbench/runs/<study>/latest.json`` names each stage's cache key); nothing is fitted here.
+The dataset is loaded through the cached data source and the shared folds are remade (cheap and
+deterministic); both are checked against the manifest's fingerprints, so a report never pairs
+results with data or folds they were not computed on.
+
+Each stage's section comes from ``workbench/report/sections/<stage>.py``; stages the run did
+not include have no section. A section that is missing or fails shows a visible error block in
+its place (the rest of the report still renders) unless ``strict=True``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from workbench.errors import UserError
+from workbench.report import html as page
+from workbench.report.model import ReportContext, Section, Text
+from workbench.report.sections import find_section
+from workbench.report.sections import header as header_section
+
+log = logging.getLogger(__name__)
+
+SUMMARY_FILE = "summary.json"
+"""Written beside each study page: what the index shows for it (so the index can be rebuilt)."""
+
+DECISION_STAGES = ("decision", "recommendation")
+"""Stages whose section summary is the study's verdict when they set one."""
+
+SectionFn = Callable[[Any, ReportContext], Section]
+
+
+@dataclass(frozen=True)
+class IndexEntry:
+    """One study in ``reports/index.html``."""
+
+    study: str
+    path: Path
+    verdict: str
+    simulated: bool = False
+    finished: str = ""
+
+
+@dataclass(frozen=True)
+class StudyReport:
+    """What rendering one study produced."""
+
+    path: Path
+    sections: tuple[Section, ...]
+    entry: IndexEntry
+    size_bytes: int
+
+
+# --------------------------------------------------------------------------- paths
+
+
+def study_folder(out_root: str | Path, study: str) -> Path:
+    """``out_root/<study>``, refused unless it is a direct child of ``out_root``.
+
+    Config validation already restricts study names; this is the second line of defence (a
+    manifest or a programmatic config could carry anything), and it also refuses a study folder
+    that is a symbolic link leading out of ``out_root``.
+    """
+    root = Path(out_root).resolve()
+    name = str(study)
+    bad = (
+        name in ("", ".", "..")
+        or "/" in name
+        or "\\" in name
+        or "\x00" in name
+        or (os.altsep is not None and os.altsep in name)
+    )
+    folder = (root / name).resolve() if not bad else root
+    if bad or folder.parent != root:
+        raise UserError(
+            f"study name {name!r} does not name a folder inside the reports folder {root}; "
+            "use letters, digits, '_', '-' or '.'"
+        )
+    return folder
+
+
+def _study_file(config: Any) -> str:
+    return config.source_path or f"pipelines/{config.name}.yaml"
+
+
+# --------------------------------------------------------------------------- loading the cached run
+
+
+def _load_run(config: Any, workdir: Path, dataset: Any) -> tuple[dict[str, Any], dict[str, Any], Any, Any]:
+    """Manifest, results by stage, dataset and splits of the study's latest cached run."""
+    from workbench.data.splits import make_splits
+    from workbench.engine.runner import load_latest_manifest
+    from workbench.engine.store import ResultStore
+
+    rerun = f"run `workbench run {_study_file(config)}` first"
+    manifest = load_latest_manifest(workdir, config.name)
+    if not manifest or not isinstance(manifest.get("stages"), list):
+        raise UserError(f"no cached run of study '{config.name}' under {workdir}: {rerun}")
+    store = ResultStore(workdir / "cache")
+    results: dict[str, Any] = {}
+    for rec in manifest["stages"]:
+        try:
+            results[rec["name"]] = store.get(rec["key"])
+        except (KeyError, TypeError):
+            raise UserError(
+                f"the cached result of stage '{rec.get('name')}' of study '{config.name}' is missing "
+                f"(was the cache cleared?): {rerun.replace('first', 'again')}"
+            ) from None
+
+    if dataset is None:
+        try:
+            from workbench.data.sources import load_dataset
+
+            dataset = load_dataset(config, store=store)
+        except UserError as exc:
+            raise UserError(f"could not load the data of study '{config.name}' for its report: {exc}") from exc
+        except Exception as exc:  # a report must say what failed, not show a traceback
+            raise UserError(
+                f"could not load the data of study '{config.name}' for its report "
+                f"({type(exc).__name__}: {exc}); {rerun}"
+            ) from exc
+    data_fp = (manifest.get("data") or {}).get("fingerprint")
+    if data_fp and data_fp != dataset.fingerprint:
+        raise UserError(
+            f"the data of study '{config.name}' changed since its last run (data hash {data_fp[:12]} in the "
+            f"manifest, {dataset.fingerprint[:12]} now): {rerun.replace('first', 'again')}"
+        )
+    try:
+        groups = dataset.frame[config.splits.group].to_numpy() if config.splits.group in dataset.frame else None
+        splits = make_splits(config.splits, dataset.y, seed=config.seed, groups=groups, task=dataset.task)
+    except UserError as exc:
+        raise UserError(f"could not remake the folds of study '{config.name}': {exc}") from exc
+    split_fp = (manifest.get("splits") or {}).get("fingerprint")
+    if split_fp and split_fp != splits.fingerprint:
+        raise UserError(
+            f"the split settings or seed of study '{config.name}' changed since its last run: "
+            f"{rerun.replace('first', 'again')}"
+        )
+    return manifest, results, dataset, splits
+
+
+# --------------------------------------------------------------------------- sections
+
+
+def _error_section(stage: str, message: str) -> Section:
+    return Section(
+        id=stage,
+        title=stage.replace("_", " ").capitalize(),
+        blocks=(Text(f"Report section for stage '{stage}' could not be shown: {message}", kind="warning"),),
+    )
+
+
+def _stage_section(stage: str, result: Any, rc: ReportContext, fn: SectionFn | None, strict: bool) -> Section:
+    if fn is None:
+        message = f"there is no module workbench/report/sections/{stage}.py with an info() function"
+        if strict:
+            raise LookupError(message)
+        log.warning("report section of stage %r: %s", stage, message)
+        return _error_section(stage, message)
+    try:
+        section = fn(result, rc)
+        if not isinstance(section, Section):
+            raise TypeError(f"info() returned {type(section).__name__}, expected a Section")
+        return section
+    except Exception as exc:
+        if strict:
+            raise
+        log.exception("report section of stage %r failed", stage)
+        return _error_section(stage, f"{type(exc).__name__}: {exc}")
+
+
+def build_sections(
+    manifest: dict[str, Any],
+    rc: ReportContext,
+    *,
+    sections: Mapping[str, SectionFn] | None = None,
+    strict: bool = False,
+) -> tuple[list[Section], dict[str, Section]]:
+    """The overview section then one section per stage of the run, in manifest order.
+
+    Returns the page's sections and, by stage name, the stage sections (for the verdict).
+    ``sections`` overrides the section function of a stage (or of ``"header"``) — tests use it.
+    """
+    sections = dict(sections or {})
+    out: list[Section] = []
+    by_stage: dict[str, Section] = {}
+    header_fn = sections.get("header", header_section.info)
+    out.append(_stage_section("overview", manifest, rc, header_fn, strict))
+    for rec in manifest["stages"]:
+        stage = rec["name"]
+        fn = sections.get(stage)
+        if fn is None:
+            try:
+                fn = find_section(stage)
+            except Exception as exc:  # the module exists but does not import
+                if strict:
+                    raise
+                log.exception("report section module of stage %r failed to import", stage)
+                section = _error_section(stage, f"its module failed to import ({type(exc).__name__}: {exc})")
+                out.append(section)
+                by_stage[stage] = section
+                continue
+        section = _stage_section(stage, rc.results.get(stage), rc, fn, strict)
+        out.append(section)
+        by_stage[stage] = section
+    return out, by_stage
+
+
+def verdict(by_stage: Mapping[str, Section], manifest: dict[str, Any]) -> str:
+    """The study's one-line verdict for the index.
+
+    The summary of a decision stage's section if it sets one; else the summary of the last
+    (most downstream) section that sets one; else the number of stages and the run time.
+    """
+    for stage in DECISION_STAGES:
+        if stage in by_stage and by_stage[stage].summary:
+            return by_stage[stage].summary
+    for section in reversed(list(by_stage.values())):
+        if section.summary:
+            return section.summary
+    n = len(manifest.get("stages") or [])
+    return f"{n} stage{'s' if n != 1 else ''} run in {header_section.format_seconds(manifest.get('total_seconds'))}"
+
+
+# --------------------------------------------------------------------------- study page
+
+
+def build_study_report(
+    config: Any,
+    out_root: str | Path = Path("reports"),
+    workdir: str | Path | None = None,
+    *,
+    dataset: Any = None,
+    sections: Mapping[str, SectionFn] | None = None,
+    strict: bool = False,
+    update_index: bool = True,
+) -> StudyReport:
+    """Render ``out_root/<study>/index.html`` from the cached run; see :func:`render_study_report`."""
+    from workbench.engine.runner import default_workdir
+
+    out_root = Path(out_root)
+    folder = study_folder(out_root, config.name)  # before any work: refuse a bad name early
+    workdir = Path(workdir) if workdir is not None else default_workdir()
+    manifest, results, dataset, splits = _load_run(config, workdir, dataset)
+    rc = ReportContext(config=config, dataset=dataset, splits=splits, manifest=manifest, results=results)
+    page_sections, by_stage = build_sections(manifest, rc, sections=sections, strict=strict)
+
+    simulated = header_section.is_simulated(manifest, rc)
+    title = config.report.title or config.name
+    manifest_path = workdir / "runs" / config.name / "latest.json"
+    footer = [
+        f"Manifest: {manifest_path}",
+        f"Run finished {manifest.get('finished', '?')}; report generated {time.strftime('%Y-%m-%dT%H:%M:%S%z')} "
+        "from cached results (no model was fitted to render this page).",
+    ]
+    notes: list[str] = []
+    if config.model_dump(mode="json", exclude={"source_path"}) != manifest.get("config"):
+        notes.append(
+            "The study file differs from the one this run used: the report shows the last run. "
+            f"Run `workbench run {_study_file(config)}` to bring it up to date."
+        )
+    text = page.render_page(page_sections, title=title, study=config.name, simulated=simulated,
+                            footer=footer, notes=notes)
+    size = len(text.encode("utf-8"))
+    if size > page.MAX_REPORT_BYTES:
+        log.warning("report of study %r is %.1f MB (> %.0f MB): it will load slowly", config.name,
+                    size / 1e6, page.MAX_REPORT_BYTES / 1e6)
+        notes.append(
+            f"This page is {size / 1e6:.1f} MB, above the {page.MAX_REPORT_BYTES / 1e6:.0f} MB budget, and may "
+            "load slowly; lower `report.max_points` in the study file."
+        )
+        text = page.render_page(page_sections, title=title, study=config.name, simulated=simulated,
+                                footer=footer, notes=notes)
+        size = len(text.encode("utf-8"))
+
+    page.write_plotly_js(out_root)
+    path = folder / "index.html"
+    page.write_atomic(path, text)
+    entry = IndexEntry(config.name, path, verdict(by_stage, manifest), simulated, str(manifest.get("finished", "")))
+    summary = {**asdict(entry), "path": "index.html", "title": title, "bytes": size}
+    page.write_atomic(folder / SUMMARY_FILE, json.dumps(summary, indent=1))
+    if update_index:
+        render_index(index_entries(out_root), out_root)
+    return StudyReport(path, tuple(page_sections), entry, size)
+
+
+def render_study_report(
+    config: Any,
+    out_root: str | Path = Path("reports"),
+    workdir: str | Path | None = None,
+    *,
+    dataset: Any = None,
+    sections: Mapping[str, SectionFn] | None = None,
+    strict: bool = False,
+    update_index: bool = True,
+) -> Path:
+    """Render ``out_root/<study>/index.html`` from the study's cached results (never fits a model).
+
+    Parameters
+    ----------
+    config
+        The study (:class:`~workbench.config.StudyConfig`).
+    out_root
+        The reports folder; ``plotly.min.js`` is written there once and shared by all studies.
+    workdir
+        The workbench folder holding ``runs/`` and ``cache/`` (default ``$WORKBENCH_HOME`` or
+        ``.workbench``).
+    dataset
+        A ready dataset (tests); by default loaded through the study's (cached) data source.
+    sections
+        Stage name (or ``"header"``) -> section function, overriding
+        ``workbench.report.sections.<stage>.info`` (tests).
+    strict
+        Raise when a section is missing or fails, instead of showing an error block.
+    update_index
+        Also rewrite ``out_root/index.html`` from every study folder's ``summary.json``.
+
+    Returns
+    -------
+    Path
+        The written page.
+
+    Raises
+    ------
+    UserError
+        No cached run, a cached result or the data missing, data or folds changed since the run,
+        or a study name that does not make a folder inside ``out_root``.
+    """
+    return build_study_report(config, out_root, workdir, dataset=dataset, sections=sections, strict=strict,
+                              update_index=update_index).path
+
+
+# --------------------------------------------------------------------------- index
+
+
+def index_entries(out_root: str | Path) -> list[IndexEntry]:
+    """The entries of every study folder under ``out_root`` that has a readable ``summary.json``."""
+    root = Path(out_root)
+    entries = []
+    for summary in sorted(root.glob(f"*/{SUMMARY_FILE}")):
+        try:
+            data = json.loads(summary.read_text())
+            entries.append(
+                IndexEntry(str(data["study"]), summary.parent / "index.html", str(data.get("verdict", "")),
+                           bool(data.get("simulated")), str(data.get("finished", "")))
+            )
+        except (OSError, ValueError, KeyError, TypeError):
+            log.warning("ignoring unreadable %s", summary)
+    return entries
+
+
+def render_index(entries: Iterable[IndexEntry], out_root: str | Path) -> Path:
+    """Write ``out_root/index.html`` linking every study report with its one-line verdict."""
+    root = Path(out_root)
+    root.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for e in sorted(entries, key=lambda e: e.study):
+        href = Path(os.path.relpath(Path(e.path).resolve(), root.resolve())).as_posix()
+        rows.append(page.IndexRow(e.study, href, e.verdict, e.simulated, e.finished))
+    text = page.render_index_page(rows, footer=[f"Generated {time.strftime('%Y-%m-%dT%H:%M:%S%z')}"])
+    path = root / "index.html"
+    page.write_atomic(path, text)
+    return path
+
+
+# --------------------------------------------------------------------------- run everything
+
+
+def run_all(
+    study_paths: Sequence[str | Path],
+    out_root: str | Path = Path("reports"),
+    workdir: str | Path | None = None,
+    progress: Any = None,
+    quiet: bool = False,
+    *,
+    registry: Mapping[str, Any] | None = None,
+    sections: Mapping[str, SectionFn] | None = None,
+) -> Path:
+    """Run every study (cached stages reused), render its report, then the index; return the index path.
+
+    Stops at the first study that fails (its error names the study file); reports of the studies
+    before it are already written.
+    """
+    from workbench.config import load_study
+    from workbench.engine.runner import run_study
+
+    out_root = Path(out_root)
+    entries: list[IndexEntry] = []
+    seen: dict[str, str] = {}
+    for study_path in study_paths:
+        config = load_study(study_path, registry)
+        if config.name in seen:
+            raise UserError(
+                f"study name '{config.name}' is used by both {seen[config.name]} and {study_path}; "
+                "each study needs its own name (it names the report folder)"
+            )
+        seen[config.name] = str(study_path)
+        study_folder(out_root, config.name)
+        outcome = run_study(config, registry=registry, workdir=workdir, progress=progress)
+        report = build_study_report(config, out_root, workdir, sections=sections, update_index=False)
+        entries.append(report.entry)
+        if not quiet:
+            hits = sum(r.cache_hit for r in outcome.records)
+            print(f"{config.name}: {len(outcome.records)} stages ({hits} cached) in "
+                  f"{outcome.manifest['total_seconds']:.1f} s -> {report.path}")
+    index = render_index(entries, out_root)
+    if not quiet:
+        print(f"index written: {index}")
+    return index

@@ -1,0 +1,423 @@
+"""HTML assembly of a study report: sections -> one page; every user-supplied string escaped.
+
+The page is self-contained except for plotly.js, which is written once per reports folder as
+``reports/plotly.min.js`` (from the installed plotly package) and referenced relatively by every
+study page (``../plotly.min.js``): the report works offline, from a ``file://`` URL, and never
+loads anything from a CDN. The small CSS and JS of the page (``assets/``) are inlined.
+
+Escaping rules (section code passes plain text; this module is the only place HTML is made):
+
+* every string that reaches markup (titles, captions, column names, cells, study names, file
+  names) goes through :func:`html.escape` (``quote=True``, so it is safe inside attributes too);
+* figure JSON sits inside a ``<script>`` element, where HTML escaping does not apply; plotly's
+  encoder writes ``<`` and ``/`` as ``\\u003c``/``\\u002f`` (plotly >= 5.x), and
+  :func:`guard_script` additionally rewrites any ``</`` and ``<!--`` left in a script body, so a
+  string such as ``</script>`` inside a trace name cannot end the element early whatever the
+  plotly version.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import html
+import logging
+import math
+import numbers
+import os
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from workbench.report.model import Figure, Section, Table, Text
+
+log = logging.getLogger(__name__)
+
+PLOTLY_JS_NAME = "plotly.min.js"
+MAX_REPORT_BYTES = 10 * 1024 * 1024
+"""Above this a report page gets a visible note (and a log warning): it loads slowly."""
+
+PLOTLY_CONFIG: dict[str, Any] = {
+    # The toolbar's camera button exports SVG (vector, for papers); the buttons under each figure
+    # offer PNG and SVG explicitly.
+    "toImageButtonOptions": {"format": "svg", "scale": 2},
+    "displaylogo": False,
+    "modeBarButtonsToAdd": ["togglespikelines", "hovercompare"],
+    "showSendToCloud": False,
+}
+
+# Content-Security-Policy of every page: no network at all (connect-src 'none', no remote
+# script/style/img/font), inline script and style allowed (the page is self-contained), blob:
+# and data: for image/CSV downloads. Defence in depth next to "no CDN URL in the page".
+CSP = (
+    "default-src 'none'; script-src 'self' file: 'unsafe-inline'; style-src 'self' 'unsafe-inline'; "
+    "img-src 'self' data: blob:; font-src data:; connect-src 'none'; base-uri 'none'; form-action 'none'"
+)
+
+_SCRIPT_OPEN = re.compile(r"<script\b[^>]*>", re.I)
+
+
+def esc(value: Any) -> str:
+    """HTML-escape any value's text (quotes too, so the result is safe in attributes)."""
+    return html.escape("" if value is None else str(value), quote=True)
+
+
+def slug(text: str, fallback: str = "item") -> str:
+    """A lowercase ``[a-z0-9_-]`` token for ids and file names (never from raw user text in markup)."""
+    s = re.sub(r"[^a-z0-9_-]+", "-", str(text).lower()).strip("-")
+    return s[:60] or fallback
+
+
+class _Ids:
+    """Unique, deterministic element ids within one page."""
+
+    def __init__(self) -> None:
+        self.used: set[str] = set()
+
+    def make(self, prefix: str, text: str) -> str:
+        base = f"{prefix}-{slug(text)}"
+        candidate, n = base, 2
+        while candidate in self.used:
+            candidate, n = f"{base}-{n}", n + 1
+        self.used.add(candidate)
+        return candidate
+
+
+def guard_script(markup: str) -> str:
+    """Neutralise ``</`` and ``<!--`` inside the script element of one plotly div.
+
+    ``markup`` holds one script element (as :func:`plotly.io.to_html` with ``full_html=False``
+    writes it): its body runs from the first ``<script ...>`` tag to the *last* ``</script``, so
+    a ``</script>`` inside the JSON cannot pass for the end. Inside a script element the HTML
+    parser ends the element at the first ``</script`` whatever JavaScript string it sits in, and
+    ``<!--`` switches it into an escaped state; rewriting ``</`` as ``<\\/`` and ``<!--`` as
+    ``<\\!--`` keeps the meaning inside JavaScript string literals (``\\/`` and ``\\!`` are
+    identity escapes) and removes both hazards.
+    """
+    start = _SCRIPT_OPEN.search(markup)
+    end = markup.lower().rfind("</script")
+    if start is None or end < start.end():
+        return markup
+    body = markup[start.end() : end].replace("</", "<\\/").replace("<!--", "<\\!--")
+    return markup[: start.end()] + body + markup[end:]
+
+
+# --------------------------------------------------------------------------- blocks
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, bool)
+
+
+def format_value(v: Any, decimals: int) -> str:
+    """The text shown for one cell: floats to ``decimals`` places, tiny values in e-notation."""
+    if v is None or (isinstance(v, float) and math.isnan(v)) or v is pd.NA or v is pd.NaT:
+        return ""
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, numbers.Integral):
+        return str(int(v))
+    if isinstance(v, numbers.Real):
+        f = float(v)
+        if math.isinf(f):
+            return "inf" if f > 0 else "-inf"
+        # 3e-7 shown as 0.0000 would claim a p-value of zero: switch to e-notation instead.
+        if f != 0 and abs(f) < 0.5 * 10.0 ** (-decimals):
+            return f"{f:.{max(decimals - 2, 1)}e}"
+        return f"{f:.{decimals}f}"
+    return str(v)
+
+
+def _sort_value(v: numbers.Real) -> str:
+    """Full-precision text of a number that JavaScript's ``Number()`` reads back exactly."""
+    if isinstance(v, numbers.Integral):
+        return str(int(v))
+    f = float(v)
+    if math.isinf(f):
+        return "Infinity" if f > 0 else "-Infinity"
+    return repr(f)
+
+
+def _flat_columns(frame: pd.DataFrame) -> list[str]:
+    if isinstance(frame.columns, pd.MultiIndex):
+        return [" / ".join(str(p) for p in col if str(p) != "") for col in frame.columns]
+    return [str(c) for c in frame.columns]
+
+
+def _table_frame(frame: pd.DataFrame) -> pd.DataFrame:
+    """Bring a meaningful index (named, or not a plain range) into the columns."""
+    if isinstance(frame.index, pd.RangeIndex) and frame.index.name is None:
+        return frame
+    if frame.index.name is None and not isinstance(frame.index, pd.MultiIndex):
+        frame = frame.rename_axis("")
+    return frame.reset_index()
+
+
+def render_table(table: Table, table_id: str, filename: str) -> str:
+    """One :class:`Table` as a sortable HTML table with a client-side "Download CSV" button.
+
+    Numeric cells carry their full-precision value in ``data-value`` (used for sorting and the
+    CSV); the text shows it rounded to ``table.decimals``.
+    """
+    frame = _table_frame(table.frame)
+    columns = _flat_columns(frame)
+    best: dict[int, float] = {}
+    for name in table.highlight_max:
+        for j, col in enumerate(columns):
+            if col == str(name):
+                values = pd.to_numeric(frame.iloc[:, j], errors="coerce")
+                if values.notna().any():
+                    best[j] = float(values.max())
+    out = [f'<div class="wb-block wb-table-block"><h3>{esc(table.title)}</h3>']
+    out.append(
+        f'<div class="wb-tools"><button type="button" class="wb-csv" data-table="{esc(table_id)}" '
+        f'data-filename="{esc(filename)}">Download CSV</button></div>'
+    )
+    out.append(f'<div class="wb-table-wrap"><table class="wb-table wb-sortable" id="{esc(table_id)}">')
+    out.append("<thead><tr>")
+    for col in columns:
+        out.append(f'<th scope="col" tabindex="0" aria-sort="none" data-name="{esc(col)}">{esc(col)}</th>')
+    out.append("</tr></thead><tbody>")
+    for row in frame.itertuples(index=False, name=None):
+        out.append("<tr>")
+        for j, v in enumerate(row):
+            text = format_value(v, table.decimals)
+            if _is_number(v) and not math.isnan(float(v)):
+                cls = "num best" if j in best and float(v) == best[j] else "num"
+                out.append(f'<td class="{cls}" data-value="{_sort_value(v)}">{esc(text)}</td>')
+            elif text == "":
+                out.append('<td class="na" data-value=""></td>')
+            else:
+                out.append(f"<td>{esc(text)}</td>")
+        out.append("</tr>")
+    out.append("</tbody></table></div>")
+    if frame.empty:
+        out.append('<p class="wb-caption">(no rows)</p>')
+    if table.caption:
+        out.append(f'<p class="wb-caption">{esc(table.caption)}</p>')
+    out.append("</div>")
+    return "".join(out)
+
+
+def render_figure(block: Figure, fig_id: str, filename: str) -> str:
+    """One :class:`Figure` as a plotly div (plotly.js loaded once by the page, not inlined)."""
+    import plotly.io as pio
+
+    fig = block.figure
+    height = None
+    try:
+        height = fig.layout.height
+    except AttributeError:
+        pass
+    div = pio.to_html(
+        fig,
+        full_html=False,
+        include_plotlyjs=False,
+        div_id=fig_id,
+        config=PLOTLY_CONFIG,
+        default_width="100%",
+        default_height=f"{int(height)}px" if height else "460px",
+        validate=True,
+    )
+    buttons = "".join(
+        f'<button type="button" class="wb-img" data-figure="{esc(fig_id)}" data-format="{fmt}" '
+        f'data-filename="{esc(filename)}">{fmt.upper()}</button>'
+        for fmt in ("png", "svg")
+    )
+    caption = f'<p class="wb-caption">{esc(block.caption)}</p>' if block.caption else ""
+    return (
+        f'<div class="wb-block wb-figure"><h3>{esc(block.title)}</h3>'
+        f'<div class="wb-tools">{buttons}</div><div class="wb-plot">{guard_script(div)}</div>{caption}</div>'
+    )
+
+
+_TEXT_KINDS = {"note", "warning", "verdict", "error"}
+
+
+def render_text(block: Text) -> str:
+    """A paragraph styled by its kind (note, warning, verdict)."""
+    kind = block.kind if block.kind in _TEXT_KINDS else "note"
+    return f'<p class="wb-text {kind}">{esc(block.text)}</p>'
+
+
+def render_block(block: Any, ids: _Ids, section_id: str, file_prefix: str) -> str:
+    """One block's markup (a figure a section built wrongly becomes a visible error, not a crash)."""
+    try:
+        if isinstance(block, Table):
+            tid = ids.make("tbl", f"{section_id}-{block.title}")
+            return render_table(block, tid, f"{file_prefix}-{slug(block.title, 'table')}.csv")
+        if isinstance(block, Figure):
+            fid = ids.make("fig", f"{section_id}-{block.title}")
+            return render_figure(block, fid, f"{file_prefix}-{slug(block.title, 'figure')}")
+        if isinstance(block, Text):
+            return render_text(block)
+        raise TypeError(f"unknown block type {type(block).__name__}")
+    except Exception as exc:
+        log.exception("a block of report section %r could not be rendered", section_id)
+        title = getattr(block, "title", "")
+        return render_text(Text(f"Block {title!r} could not be shown: {type(exc).__name__}: {exc}", "warning"))
+
+
+def render_section(section: Section, anchor: str, ids: _Ids, file_prefix: str) -> str:
+    """A section: heading and its blocks in order."""
+    parts = [f'<section class="wb-section" id="{esc(anchor)}"><h2>{esc(section.title)}</h2>']
+    parts.extend(render_block(block, ids, section.id, file_prefix) for block in section.blocks)
+    parts.append("</section>")
+    return "".join(parts)
+
+
+# --------------------------------------------------------------------------- pages
+
+
+def _asset(name: str) -> str:
+    return resources.files("workbench.report").joinpath("assets", name).read_text(encoding="utf-8")
+
+
+def render_page(
+    sections: Sequence[Section],
+    *,
+    title: str,
+    study: str,
+    simulated: bool,
+    footer: Iterable[str] = (),
+    notes: Iterable[str] = (),
+    plotly_src: str = f"../{PLOTLY_JS_NAME}",
+    index_href: str | None = "../index.html",
+) -> str:
+    """A whole study page: sticky navigation (one link per section), sections, footer.
+
+    Parameters
+    ----------
+    title
+        Page heading (the study's ``report.title`` or its name); escaped.
+    study
+        Study name, used in the download file names (slugged) and shown; escaped.
+    simulated
+        Shows the "SIMULATED DATA" banner at the top of the page (DESIGN honesty rule).
+    footer, notes
+        Plain-text lines: the footer (manifest path, generation time), notes shown under the
+        banner (e.g. "this page is larger than 10 MB").
+    plotly_src
+        Relative URL of the shared plotly.js (never a CDN).
+    """
+    ids = _Ids()
+    prefix = slug(study, "study")
+    anchors = [ids.make("sec", s.id) for s in sections]
+    nav = "".join(f'<li><a href="#{esc(a)}">{esc(s.title)}</a></li>' for s, a in zip(sections, anchors, strict=True))
+    home = f'<a class="wb-home" href="{esc(index_href)}">All studies</a>' if index_href else ""
+    body = "".join(render_section(s, a, ids, prefix) for s, a in zip(sections, anchors, strict=True))
+    banner = (
+        '<div class="wb-banner simulated" role="note">SIMULATED DATA: not measurements (see the overview).</div>'
+        if simulated
+        else ""
+    )
+    note_html = "".join(f'<p class="wb-text warning">{esc(n)}</p>' for n in notes)
+    foot = "".join(f"<div>{esc(line)}</div>" for line in footer)
+    return (
+        "<!DOCTYPE html>\n"
+        '<html lang="en"><head><meta charset="utf-8">'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f'<meta http-equiv="Content-Security-Policy" content="{esc(CSP)}">'
+        '<meta name="generator" content="slip-workbench">'
+        f"<title>{esc(title)}</title>"
+        f"<style>{_asset('report.css')}</style>"
+        f'<script src="{esc(plotly_src)}" charset="utf-8"></script>'
+        f"<script>{_asset('report.js')}</script>"
+        "</head><body>"
+        f'<nav class="wb-nav" aria-label="Sections"><div class="wb-brand">{esc(title)}</div><ul>{nav}</ul>{home}</nav>'
+        f'<main><h1>{esc(title)}</h1>{banner}{note_html}{body}</main>'
+        f"<footer>{foot}</footer>"
+        "</body></html>\n"
+    )
+
+
+@dataclass(frozen=True)
+class IndexRow:
+    """One line of the study index page."""
+
+    study: str
+    href: str
+    verdict: str
+    simulated: bool = False
+    finished: str = ""
+
+
+def render_index_page(rows: Sequence[IndexRow], *, title: str = "Slip workbench reports",
+                      footer: Iterable[str] = ()) -> str:
+    """The index page linking every study report with its one-line verdict."""
+    if rows:
+        body_rows = "".join(
+            f'<tr><td><a href="{esc(r.href)}">{esc(r.study)}</a></td>'
+            f'<td class="verdict">{esc(r.verdict)}</td>'
+            f"<td>{'simulated' if r.simulated else 'user data'}</td><td>{esc(r.finished)}</td></tr>"
+            for r in rows
+        )
+        table = (
+            '<div class="wb-table-wrap"><table class="wb-table wb-sortable wb-index" id="tbl-studies"><thead><tr>'
+            '<th scope="col" aria-sort="none" tabindex="0">Study</th>'
+            '<th scope="col" aria-sort="none" tabindex="0">Verdict</th>'
+            '<th scope="col" aria-sort="none" tabindex="0">Data</th>'
+            '<th scope="col" aria-sort="none" tabindex="0">Run finished</th>'
+            f"</tr></thead><tbody>{body_rows}</tbody></table></div>"
+        )
+    else:
+        table = '<p class="wb-text note">No study reports yet: run <code>workbench run-all pipelines/*.yaml</code>.</p>'
+    foot = "".join(f"<div>{esc(line)}</div>" for line in footer)
+    return (
+        "<!DOCTYPE html>\n"
+        '<html lang="en"><head><meta charset="utf-8">'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f'<meta http-equiv="Content-Security-Policy" content="{esc(CSP)}">'
+        f"<title>{esc(title)}</title><style>{_asset('report.css')}</style>"
+        f"<script>{_asset('report.js')}</script></head><body>"
+        f'<nav class="wb-nav"><div class="wb-brand">{esc(title)}</div></nav>'
+        f"<main><h1>{esc(title)}</h1>{table}</main><footer>{foot}</footer></body></html>\n"
+    )
+
+
+# --------------------------------------------------------------------------- files
+
+
+def _plotly_js_source() -> Path:
+    import plotly
+
+    path = Path(plotly.__file__).parent / "package_data" / PLOTLY_JS_NAME
+    if not path.exists():  # unusual packaging: fall back to the string plotly.offline ships
+        raise FileNotFoundError(path)
+    return path
+
+
+def _file_sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def write_plotly_js(out_root: Path) -> Path:
+    """Write ``out_root/plotly.min.js`` from the installed plotly package, once.
+
+    An existing identical file is left alone (same bytes: nothing to do); a different one (plotly
+    upgraded) is replaced atomically, so a page never sees half a library.
+    """
+    out_root.mkdir(parents=True, exist_ok=True)
+    target = out_root / PLOTLY_JS_NAME
+    try:
+        data = _plotly_js_source().read_bytes()
+    except FileNotFoundError:
+        from plotly.offline import get_plotlyjs
+
+        data = get_plotlyjs().encode("utf-8")
+    if target.exists() and target.stat().st_size == len(data) and _file_sha256(target) == hashlib.sha256(data).hexdigest():
+        return target
+    write_atomic(target, data)
+    return target
+
+
+def write_atomic(path: Path, data: str | bytes) -> None:
+    """Write a file under a temporary name in the same folder, then rename it into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_bytes(data.encode("utf-8") if isinstance(data, str) else data)
+    os.replace(tmp, path)

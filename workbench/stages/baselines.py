@@ -1,0 +1,298 @@
+"""Baselines: is the problem learnable at all? (paper 001, section V.A and Table I).
+
+Every model of the line-up (default: paper 001's ZeroR, OneR, MLP, J48, Random Forest, SMO) is
+scored on the study's shared folds with :func:`workbench.evaluation.cross_validate`. The problem
+is called *learnable* when every model is significantly better than ZeroR, the majority-class
+predictor: a corrected resampled t-test (Nadeau & Bengio 2003) of each model against ZeroR on
+the same folds, per metric, with Holm's correction over the models of that metric's family.
+
+The test is two-sided and "above" also needs a positive mean difference, so the verdict is
+slightly conservative compared with a one-sided test at the same ``alpha``.
+
+The per-fold :class:`~workbench.evaluation.FoldScores` of every model are kept in the result so
+later stages (significance) reuse them instead of refitting. The OneR rule fitted on the pool
+rows is kept as text (paper 001: "the minimum-error feature used is Motor Torque").
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import pandas as pd
+from pydantic import Field, field_validator, model_validator
+
+from workbench.engine.stage import StageParams, stage
+from workbench.errors import ConfigError
+from workbench.evaluation import FoldScores, ModelSpec, build_model, cross_validate, model_label
+from workbench.stats import HIGHER_IS_BETTER, adjust_pvalues, corrected_ttest
+
+#: Paper 001's line-up (Table I): ZeroR, OneR, MLP, J48, Random Forest, SMO.
+PAPER_001_MODELS: tuple[str, ...] = ("zero_r", "one_r", "mlp", "j48", "random_forest", "svm")
+
+#: The metrics cross_validate reports for a classification study.
+CLASSIFICATION_METRICS: tuple[str, ...] = (
+    "accuracy",
+    "kappa",
+    "weighted_kappa",
+    "quadratic_weighted_kappa",
+    "balanced_accuracy",
+    "macro_f1",
+)
+
+#: Name of the majority-class baseline in the zoo.
+BASELINE = "zero_r"
+
+
+class BaselinesParams(StageParams):
+    """Parameters of the ``baselines`` stage.
+
+    Attributes
+    ----------
+    models
+        Zoo models to score (names or ``{name, label, params}`` mappings). ZeroR is added in
+        front when absent: the learnability verdict is defined against it.
+    metrics
+        Metrics shown in the report tables (all are computed and kept).
+    test_metrics
+        Metrics on which each model is tested against ZeroR (Holm-adjusted per metric).
+    features
+        Feature subset (default: every feature of the dataset).
+    alpha
+        Significance level applied to the Holm-adjusted p-values.
+    correction
+        Multiple-comparison correction over the models of one metric.
+    """
+
+    models: tuple[ModelSpec, ...] = Field(default_factory=lambda: tuple(ModelSpec(name=m) for m in PAPER_001_MODELS))
+    metrics: tuple[str, ...] = ("kappa", "accuracy", "weighted_kappa", "balanced_accuracy", "macro_f1")
+    test_metrics: tuple[str, ...] = ("accuracy", "kappa")
+    features: tuple[str, ...] | None = None
+    alpha: float = Field(0.05, gt=0, lt=1)
+    correction: Literal["holm", "bonferroni", "bh", "none"] = "holm"
+
+    @field_validator("models", mode="before")
+    @classmethod
+    def _coerce_models(cls, v):
+        if isinstance(v, str | dict | ModelSpec):
+            v = [v]
+        return tuple(ModelSpec.coerce(m) for m in v)
+
+    @field_validator("metrics", "test_metrics")
+    @classmethod
+    def _known_metrics(cls, v: tuple[str, ...]) -> tuple[str, ...]:
+        for m in v:
+            if m not in HIGHER_IS_BETTER:
+                hint = difflib.get_close_matches(m, list(HIGHER_IS_BETTER), n=1)
+                raise ValueError(
+                    f"unknown metric {m!r}" + (f"; did you mean {hint[0]!r}?" if hint else "")
+                    + f" Known: {', '.join(HIGHER_IS_BETTER)}"
+                )
+        return v
+
+    @model_validator(mode="after")
+    def _unique_labels(self) -> BaselinesParams:
+        labels = [model_label(s) for s in self.models]
+        dup = sorted({x for x in labels if labels.count(x) > 1})
+        if dup:
+            raise ValueError(f"models: two models share the label {dup[0]!r}; give one a distinct 'label'")
+        if not self.models:
+            raise ValueError("models: expected at least one model")
+        return self
+
+
+@dataclass(frozen=True)
+class OneRSummary:
+    """The OneR rule fitted on the pool rows (all CV rows)."""
+
+    feature: str
+    rule: str
+    """Weka-style rule text (``str(OneRRule)``)."""
+    training_accuracy: float
+    attribute_accuracy: dict[str, float]
+    """Training accuracy of each feature's own rule (OneR's ranking)."""
+
+
+@dataclass(frozen=True)
+class BaselinesResult:
+    """Scores of every baseline model on the shared folds, and the learnability verdict.
+
+    Attributes
+    ----------
+    scores
+        Model label -> per-fold scores (same folds, same order, for every model).
+    specs
+        Model label -> ModelSpec, in display order (ZeroR first when it was added).
+    baseline
+        Label of the ZeroR model the tests compare against.
+    table
+        One row per model: ``model``, ``kappa_mean``, ``kappa_std``, ``accuracy_pct_mean``,
+        ``accuracy_pct_std`` (paper 001 Table I), then ``<metric>_mean``/``<metric>_std`` for
+        every computed metric and ``fit_seconds``/``predict_seconds`` (mean per fold).
+    tests
+        One row per (model, metric): ``model``, ``metric``, ``mean_diff`` (model - ZeroR),
+        ``t``, ``p``, ``p_adjusted``, ``significant`` (adjusted p < alpha and mean_diff > 0).
+    verdicts
+        Model label -> True when the model is significantly above ZeroR on every test metric.
+    learnable
+        True when every model (other than ZeroR) is; None when there is no other model.
+    """
+
+    scores: dict[str, FoldScores]
+    specs: dict[str, ModelSpec]
+    baseline: str
+    features: tuple[str, ...]
+    metrics: tuple[str, ...]
+    test_metrics: tuple[str, ...]
+    table: pd.DataFrame
+    tests: pd.DataFrame
+    verdicts: dict[str, bool]
+    learnable: bool | None
+    alpha: float
+    correction: str
+    test_train_ratio: float
+    one_r: OneRSummary | None
+    baseline_added: bool
+    n_folds: int
+
+
+def _check_features(requested: tuple[str, ...] | None, available: tuple[str, ...]) -> tuple[str, ...]:
+    if requested is None:
+        return tuple(available)
+    for f in requested:
+        if f not in available:
+            hint = difflib.get_close_matches(f, list(available), n=1, cutoff=0.5)
+            raise ConfigError(
+                f"stages.baselines.features: unknown feature {f!r}" + (f"; did you mean {hint[0]!r}?" if hint else ".")
+                + f" Features of this dataset: {', '.join(available)}"
+            )
+    if not requested:
+        raise ConfigError("stages.baselines.features: expected at least one feature, got an empty list")
+    return tuple(requested)
+
+
+def _fit_one_r(spec: ModelSpec, dataset, rows: np.ndarray, features: tuple[str, ...], seed: int) -> OneRSummary:
+    """Fit OneR on ``rows`` with named columns so the rule prints the feature's name."""
+    est = build_model(spec, n_features=len(features), n_classes=len(dataset.classes or ()), seed=seed)
+    X = dataset.frame.iloc[rows][list(features)]
+    est.fit(X, dataset.y[rows])
+    rule = est.rule_
+    return OneRSummary(
+        feature=str(rule.feature),
+        rule=str(rule),
+        training_accuracy=float(rule.accuracy),
+        attribute_accuracy={f: float(s) for f, s in zip(features, est.attribute_scores_, strict=True)},
+    )
+
+
+def _table(scores: dict[str, FoldScores], metrics: tuple[str, ...]) -> pd.DataFrame:
+    rows = []
+    for label, fs in scores.items():
+        row = {
+            "model": label,
+            "kappa_mean": fs.mean("kappa"),
+            "kappa_std": fs.std("kappa"),
+            "accuracy_pct_mean": 100.0 * fs.mean("accuracy"),
+            "accuracy_pct_std": 100.0 * fs.std("accuracy"),
+        }
+        for m in metrics:
+            row[f"{m}_mean"] = fs.mean(m)
+            row[f"{m}_std"] = fs.std(m)
+        row["fit_seconds"] = float(np.mean(fs.fit_seconds))
+        row["predict_seconds"] = float(np.mean(fs.predict_seconds))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _tests(scores: dict[str, FoldScores], baseline: str, test_metrics: tuple[str, ...], ratio: float,
+           alpha: float, correction: str) -> pd.DataFrame:
+    others = [label for label in scores if label != baseline]
+    frames = []
+    for metric in test_metrics:
+        higher = HIGHER_IS_BETTER[metric]
+        rows = []
+        for label in others:
+            res = corrected_ttest(scores[label].metrics[metric], scores[baseline].metrics[metric],
+                                  test_train_ratio=ratio)
+            rows.append({"model": label, "metric": metric, "mean_diff": res.mean_diff, "t": res.t, "p": res.p_value})
+        if not rows:
+            continue
+        frame = pd.DataFrame(rows)
+        # One family per metric: the models tested against the same baseline on that metric.
+        frame["p_adjusted"] = adjust_pvalues(frame["p"].to_numpy(), correction)
+        better = frame["mean_diff"] > 0 if higher else frame["mean_diff"] < 0
+        frame["significant"] = (frame["p_adjusted"] < alpha) & better
+        frames.append(frame)
+    if not frames:
+        return pd.DataFrame(columns=["model", "metric", "mean_diff", "t", "p", "p_adjusted", "significant"])
+    return pd.concat(frames, ignore_index=True)
+
+
+@stage("baselines", version=1, params=BaselinesParams)
+def baselines(ctx, params: BaselinesParams) -> BaselinesResult:
+    """Score the baseline line-up on the shared folds and test every model against ZeroR."""
+    ds = ctx.dataset
+    if ds.task != "classification":
+        raise ConfigError(
+            "stages.baselines: this stage needs a classification study (its verdict is 'better than ZeroR', the "
+            f"majority-class predictor); dataset {ds.source!r} has task {ds.task!r}. A mean-predictor baseline for "
+            "regression studies is not in the model zoo yet; remove 'baselines' from this study or label the target "
+            "into classes (data.labels)."
+        )
+    features = _check_features(params.features, tuple(ds.features))
+    specs = list(params.models)
+    added = not any(s.name == BASELINE and not s.params for s in specs)
+    if added:
+        specs.insert(0, ModelSpec(name=BASELINE))
+    baseline = next(model_label(s) for s in specs if s.name == BASELINE and not s.params)
+
+    scores: dict[str, FoldScores] = {}
+    n_folds = len(ctx.splits.folds)
+    for spec in specs:
+        label = model_label(spec)
+        with ctx.progress.task(f"baselines: {label}", total=n_folds) as advance:
+            scores[label] = cross_validate(
+                spec, ds, ctx.splits, executor=ctx.executor, seed=ctx.seed, features=features,
+                on_done=advance,
+            )
+    computed = set.intersection(*(set(fs.metrics) for fs in scores.values()))
+    for key, names in (("metrics", params.metrics), ("test_metrics", params.test_metrics)):
+        missing = [m for m in names if m not in computed]
+        if missing:
+            raise ConfigError(
+                f"stages.baselines.{key}: metric {missing[0]!r} is not computed for every model of this study; "
+                f"available: {', '.join(m for m in CLASSIFICATION_METRICS if m in computed)}"
+            )
+    all_metrics = tuple(m for m in CLASSIFICATION_METRICS if m in computed)
+    ratio = ctx.splits.test_train_ratio
+    tests = _tests(scores, baseline, params.test_metrics, ratio, params.alpha, params.correction)
+    verdicts = {
+        label: bool(tests.loc[tests["model"] == label, "significant"].all()) for label in scores if label != baseline
+    }
+    learnable = all(verdicts.values()) if verdicts else None
+
+    one_r_spec = next((s for s in specs if s.name == "one_r"), ModelSpec(name="one_r"))
+    one_r = _fit_one_r(one_r_spec, ds, np.asarray(ctx.splits.pool), features, ctx.seed_for("baselines", "one_r"))
+    return BaselinesResult(
+        scores=scores,
+        specs={model_label(s): s for s in specs},
+        baseline=baseline,
+        features=features,
+        metrics=tuple(params.metrics),
+        test_metrics=tuple(params.test_metrics),
+        table=_table(scores, all_metrics),
+        tests=tests,
+        verdicts=verdicts,
+        learnable=learnable,
+        alpha=params.alpha,
+        correction=params.correction,
+        test_train_ratio=ratio,
+        one_r=one_r,
+        baseline_added=added,
+        n_folds=n_folds,
+    )
+
+
+STAGE = baselines
