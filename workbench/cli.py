@@ -169,6 +169,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", default="data/generated/single_wheel")
     sim.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
     sim.set_defaults(func=cmd_data_simulate)
+
+    from workbench.deploy.commands import add_predict_parsers
+
+    add_predict_parsers(sub)
     return p
 
 

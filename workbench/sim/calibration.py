@@ -5,9 +5,12 @@ read from ``data/calibration/paper_figures.csv`` (with their source). Nothing is
 
 Protocol for the learned quantities: one stratified random 70/30 hold-out (paper 000's protocol;
 random like both papers, hence optimistic on autocorrelated 100 Hz data), seed given.
-Stand-ins, stated in the ``note`` column: CART (``min_samples_leaf=2``) for Weka's J48, a
-one-hidden-layer sklearn MLP for Weka's MultilayerPerceptron, gradient-boosted trees instead of
-GPR for the torque-only vs all-features MAE ratio (GPR is cubic in the 9k training rows).
+The classifiers are the workbench's own model definitions
+(:func:`workbench.evaluation.models.build_model` ``one_r``, ``j48``, ``mlp``), so the calibrated
+figures are the ones the studies reproduce; ``j48`` and ``mlp`` are themselves sklearn
+approximations of Weka's J48 and MultilayerPerceptron (see that module). The torque-only vs
+all-features MAE ratio uses the zoo's ``svr`` (RBF SVR, one of paper 000's three regressors)
+instead of GPR, which is cubic in the ~9k training rows.
 """
 
 from __future__ import annotations
@@ -17,13 +20,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from scipy import stats
-from sklearn.ensemble import HistGradientBoostingRegressor
 from sklearn.metrics import cohen_kappa_score, mean_absolute_error
 from sklearn.model_selection import train_test_split
-from sklearn.neural_network import MLPClassifier
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
-from sklearn.tree import DecisionTreeClassifier
 
 from workbench.errors import DataError
 
@@ -47,7 +45,7 @@ def load_paper_figures(path: str | Path = PAPER_FIGURES) -> pd.DataFrame:
 def simulator_figures(feature_table: pd.DataFrame, *, seed: int = 0) -> dict[str, float]:
     """Compute the simulator side of every calibration quantity from a (cleaned) feature table."""
     # Imported here: these modules belong to other parts of the workbench and pull in more deps.
-    from workbench.estimators import OneRClassifier
+    from workbench.evaluation.models import build_model
     from workbench.selection import pearson_merits
 
     missing = sorted((set(FEATURES) | {"slip", "label"}) - set(feature_table.columns))
@@ -61,12 +59,11 @@ def simulator_figures(feature_table: pd.DataFrame, *, seed: int = 0) -> dict[str
     out["majority_class_pct"] = 100.0 * counts.max() / counts.sum()
 
     idx_tr, idx_te = train_test_split(np.arange(len(y)), test_size=0.3, random_state=seed, stratify=y)
-    models = {
-        "oner": OneRClassifier(min_bucket_size=6),
-        "tree": DecisionTreeClassifier(min_samples_leaf=2, random_state=seed),
-        "mlp": make_pipeline(StandardScaler(), MLPClassifier(hidden_layer_sizes=(8,), max_iter=500, random_state=seed)),
-    }
-    for name, model in models.items():
+    n_classes = len(np.unique(y))
+    # The workbench's own zoo definitions (what the studies run), not ad-hoc stand-ins.
+    models = {"oner": "one_r", "tree": "j48", "mlp": "mlp"}
+    for name, zoo_name in models.items():
+        model = build_model(zoo_name, n_features=len(FEATURES), n_classes=n_classes, seed=seed)
         pred = model.fit(X[idx_tr], y[idx_tr]).predict(X[idx_te])
         out[f"{name}_accuracy_pct"] = 100.0 * float(np.mean(pred == y[idx_te]))
         out[f"{name}_kappa"] = float(cohen_kappa_score(y[idx_te], pred))
@@ -78,7 +75,7 @@ def simulator_figures(feature_table: pd.DataFrame, *, seed: int = 0) -> dict[str
     out["skew_imu_var_median"] = float(np.median([stats.skew(feature_table[f]) for f in IMU_FEATURES]))
 
     def mae(cols: list[int]) -> float:
-        reg = HistGradientBoostingRegressor(random_state=seed).fit(X[idx_tr][:, cols], slip[idx_tr])
+        reg = build_model("svr", n_features=len(cols), seed=seed).fit(X[idx_tr][:, cols], slip[idx_tr])
         return float(mean_absolute_error(slip[idx_te], reg.predict(X[idx_te][:, cols])))
 
     out["mae_all_pct"] = mae([0, 1, 2, 3])

@@ -85,6 +85,8 @@ class SimOptions:
     grouser_height: float = 0.0075
     soil: str | Soil = "jlu_mars2"
     load: float = 150.0  # N vertical load on the wheel (mean over runs)
+    # 55 N m: lower limits (tried 40-45) saturate the drive at high slip before the pit deepens, so
+    # the wheel creeps at ~93 % slip instead of embedding (the hard schedule must embed).
     torque_limit: float = 55.0  # N m motor torque limit (mean over runs)
     carriage_pull: float = 10.0  # N max force the carriage drive can pull the wheel with (mean)
     carriage_mass: float = 40.0  # kg
@@ -94,15 +96,21 @@ class SimOptions:
     excavation_rate: float = 0.05  # m of dig per m of slipping rim travel at full excess slip
     refill_length: float = 0.1  # m of forward travel to climb out of the pit (e-folding)
     excavation_torque_arm: float = 1.0  # fraction of r at which the soil face resists rotation
-    stall_hold: float = 1.5  # s the operator lets a stalled wheel sit before stopping the run
+    stall_hold: float = 2.0  # s the operator lets a stalled wheel sit before stopping the run (calibrated)
     # vibration model
     ripple_amplitude: tuple[float, float] = (0.004, 0.012)  # m, uniform range per run
     ripple_wavelength: tuple[float, float] = (0.25, 0.5)  # m
+    ripple_compaction: float = 1.0  # fraction of the ripple-slope load W dh/dx the wheel must overcome
     grouser_bump: tuple[float, float] = (0.05, 0.15)  # rim bump height / grouser height at s=0 and s=1
     bump_modulation: float = 0.3  # lognormal sigma of the slowly varying grouser engagement
+    roughness_amplitude: float = 0.0005  # m rms of the broadband bin-surface roughness (along x)
+    roughness_wavelength: float = 0.05  # m, shortest roughness wavelength (spatial low-pass)
+    grouser_push: float = 0.6  # horizontal / vertical rim-bump ratio (grouser push-off, quadrature)
     pitch_arm: float = 0.6  # m, wheel-mount arm: pitch = wheel-centre height / arm
     mount_torsion: float = 2500.0  # N m / rad, mount compliance to motor reaction torque
-    torque_ripple: tuple[float, float] = (0.03, 0.12)  # torque ripple fraction at s=0 and s=1
+    torque_ripple: tuple[float, float] = (0.03, 0.08)  # torque ripple fraction at s=0 and s=1 (calibrated)
+    tow_vibration: float = 0.0  # m/s^2 rms longitudinal carriage-drive vibration (median over runs)
+    tow_vibration_sd: float = 0.5  # lognormal sigma of that level across runs
     # sensors
     accel_noise: float = 0.1  # m/s^2 white noise per sample
     gyro_noise: float = 0.01  # rad/s per sample
@@ -116,7 +124,9 @@ class SimOptions:
     still_speed: float = 0.005  # m/s: below this for both rim and carriage, slip is logged as 0
     sinkage_noise: float = 0.0005  # m
     # run-to-run variability
-    load_sd: float = 0.2  # relative
+    # Calibration: 0.1 (was 0.2): the carriage ballast is set per experiment, a +-20 % spread made the
+    # run-to-run torque level swamp its slip dependence (paper 001 ranks torque first).
+    load_sd: float = 0.1  # relative
     soil_sd: float = 0.1  # lognormal sigma on kc, kphi, c, K
     phi_sd: float = 1.0  # degrees
     torque_limit_sd: float = 0.05  # relative
@@ -153,6 +163,7 @@ class RunConditions:
     ripple_wavelength: float
     ripple_phase: float
     schedule: SlipSchedule
+    tow_vibration: float = 0.0
 
 
 def draw_conditions(rng: np.random.Generator, opts: SimOptions, schedule: SlipSchedule | None = None) -> RunConditions:
@@ -170,6 +181,8 @@ def draw_conditions(rng: np.random.Generator, opts: SimOptions, schedule: SlipSc
         ripple_wavelength=rng.uniform(*opts.ripple_wavelength),
         ripple_phase=rng.uniform(0, 2 * np.pi),
         schedule=schedule if schedule is not None else random_schedule(rng, opts.duration, p_hard=opts.p_hard),
+        # Drawn last so the draws above (and hence load, soil and schedule) keep their streams.
+        tow_vibration=opts.tow_vibration * float(rng.lognormal(0.0, opts.tow_vibration_sd)),
     )
 
 
@@ -208,6 +221,16 @@ def _integrate(cond: RunConditions, wheel: Wheel, table: ForceTable, opts: SimOp
     arm = opts.excavation_torque_arm * r
     z_cap = 0.5 * r
 
+    # Ripples (paper 001 sec. II: "small soil ripples ... to create soil compaction resistance"):
+    # climbing a ripple face of slope dh/dx the wheel must carry the load component W dh/dx on top
+    # of the flat-soil forces (resisting torque r W dh/dx, drawbar pull reduced by W dh/dx); going
+    # down the lee side it is helped. Symmetric, slip-independent torque variation along the bin.
+    k_rip = 2.0 * np.pi / cond.ripple_wavelength
+    slope_amp = cond.ripple_amplitude * k_rip * opts.ripple_compaction
+    rip_phase = cond.ripple_phase
+    load_w = cond.load
+    x_pos = 0.0
+    from math import cos as cos_  # scalar cos: much faster than numpy on floats
     out_v = np.empty(n_max)
     out_w = np.empty(n_max)
     out_s = np.empty(n_max)
@@ -241,10 +264,13 @@ def _integrate(cond: RunConditions, wheel: Wheel, table: ForceTable, opts: SimOp
               + a * ((1 - b) * Tt[i + 1][j] + b * Tt[i + 1][j + 1]))
         # Rankine passive resistance of the soil face left by excavation (see terramechanics).
         r_b = bw * (0.5 * gamma * z_exc * z_exc * kp + 2.0 * coh * z_exc * sqrt_kp)
-        dp_net = dp - r_b
+        f_slope = load_w * slope_amp * cos_(k_rip * x_pos + rip_phase)
+        dp_net = dp - r_b - f_slope
         # Soil torque acts like Coulomb friction on the rim: full resistance while turning, and up to
         # that capacity while stuck (so a wheel whose motor cannot exceed it stays stalled).
-        t_cap = tq + arm * r_b
+        t_cap = tq + arm * r_b + r * f_slope
+        if t_cap < 0.0:
+            t_cap = 0.0
 
         # Wheel: PI speed controller saturating at the torque limit (anti-windup by clamping).
         err = wc_l[k] - w
@@ -267,6 +293,7 @@ def _integrate(cond: RunConditions, wheel: Wheel, table: ForceTable, opts: SimOp
         v += (dp_net + f_c) / m_c * dt
         if v < 0.0:
             v = 0.0  # the pulley cannot push the carriage backwards
+        x_pos += v * dt
         # Excavation: slipping rim speed beyond the threshold digs; forward travel climbs out.
         excess = (s - exc_s) / (1.0 - exc_s)
         if excess > 0.0:
@@ -297,6 +324,19 @@ def _smooth_noise(rng: np.random.Generator, n: int, fs: float, cutoff: float) ->
     return x / (x.std() + 1e-12)
 
 
+def _spatial_noise(rng: np.random.Generator, x: np.ndarray, wavelength: float) -> np.ndarray:
+    """Unit-variance Gaussian surface profile along the travelled distance ``x`` (m).
+
+    White noise on a grid of ``wavelength / 20`` spacing, low-passed at a spatial cut-off of
+    ``1 / wavelength`` cycles per metre (2nd-order Butterworth), read off at ``x`` by linear
+    interpolation.
+    """
+    step = wavelength / 20.0
+    n_grid = int(np.ceil((float(x[-1]) if len(x) else 0.0) / step)) + 2
+    profile = _smooth_noise(rng, n_grid, 1.0 / step, 1.0 / wavelength)
+    return np.interp(x, np.arange(n_grid) * step, profile)
+
+
 def _vibrations(st: dict[str, np.ndarray], cond: RunConditions, wheel: Wheel, opts: SimOptions,
                 rng: np.random.Generator) -> dict[str, np.ndarray]:
     """Physical (noise-free) sensor signals at ``fs_sim`` from the state histories."""
@@ -310,7 +350,11 @@ def _vibrations(st: dict[str, np.ndarray], cond: RunConditions, wheel: Wheel, op
     # Ripples: sinusoidal bin surface plus a little broadband roughness (both in metres).
     k_r = 2 * np.pi / cond.ripple_wavelength
     terrain = cond.ripple_amplitude * np.sin(k_r * x + cond.ripple_phase)
-    roughness = 0.001 * _smooth_noise(rng, n, fs, 3.0)
+    # Roughness is a property of the bin surface, i.e. a function of carriage *position*: the wheel
+    # rolls over it, so its temporal frequency scales with the carriage speed and a stopped carriage
+    # feels none. (A time-domain roughness would put a slip-independent broadband floor under the
+    # vertical acceleration and the pitch rate, which the testbed cannot produce.)
+    roughness = opts.roughness_amplitude * _spatial_noise(rng, x, opts.roughness_wavelength)
     # Grouser engagement: slipping grousers shear and throw soil instead of biting cleanly, so the
     # rim bump grows with slip; a slowly varying lognormal factor stands for soil heterogeneity.
     g0, g1 = opts.grouser_bump
@@ -323,18 +367,32 @@ def _vibrations(st: dict[str, np.ndarray], cond: RunConditions, wheel: Wheel, op
     # Horizontal: carriage acceleration, gravity through the mount pitch, grouser push-off in quadrature.
     pitch = centre / opts.pitch_arm
     r0, r1 = opts.torque_ripple
-    ripple_T = st["torque"] * (r0 + (r1 - r0) * s) * engage * np.sin(psi + 0.7)
+    # Torque ripple comes from grousers entering and leaving the soil as the wheel turns; a wheel
+    # that does not turn sees a static soil reaction, so the ripple fades out below ~0.2 rad/s
+    # (otherwise a stalled wheel would log a frozen ripple offset instead of its stall torque).
+    turning = np.tanh(st["omega"] / 0.2)
+    ripple_T = st["torque"] * (r0 + (r1 - r0) * s) * engage * turning * np.sin(psi + 0.7)
     pitch = pitch + (st["torque"] + ripple_T) / opts.mount_torsion
     acc_carriage = np.gradient(st["v"], dt)
-    bump_x = 0.6 * bump_amp * np.sin(psi)
-    acc_x = acc_carriage + np.gradient(np.gradient(bump_x, dt), dt) + GRAVITY * np.sin(pitch)
+    bump_x = opts.grouser_push * bump_amp * np.sin(psi)
+    # Carriage drive: the cable/pulley tow (paper 001 sec. II: runs differ in pulley rates and
+    # loading) shakes the carriage longitudinally, 5-20 Hz, at a level set per run and only while
+    # it moves. It carries no slip information and dilutes the accel-x variance feature.
+    towing = np.clip(st["v"] / opts.v_ref, 0.0, 1.0)
+    b_tow, a_tow = signal.butter(2, [5.0 / (fs / 2), 20.0 / (fs / 2)], btype="band")
+    tow = signal.lfilter(b_tow, a_tow, rng.standard_normal(n))
+    tow *= cond.tow_vibration / (tow.std() + 1e-12) * towing
+    acc_x = acc_carriage + np.gradient(np.gradient(bump_x, dt), dt) + GRAVITY * np.sin(pitch) + tow
     # Lateral: grouser impacts couple weakly sideways (wheel flex), with its own modulation.
     lat = 0.25 * bump_amp * np.exp(0.5 * _smooth_noise(rng, n, fs, 0.5)) * np.sin(psi + 1.9)
     acc_y = np.gradient(np.gradient(lat, dt), dt)
     gyro_y = np.gradient(pitch, dt)
     gyro_x = np.gradient(lat, dt) / 0.3
     gyro_z = 0.1 * gyro_x
-    return {"torque": st["torque"] + ripple_T, "accel_x": acc_x, "accel_y": acc_y,
+    # The drive is current limited: the ripple rides on the motor torque only up to the limit (a
+    # saturated drive cannot follow the grouser load fluctuations, the wheel speed does instead).
+    torque = np.clip(st["torque"] + ripple_T, -cond.torque_limit, cond.torque_limit)
+    return {"torque": torque, "accel_x": acc_x, "accel_y": acc_y,
             "accel_z": GRAVITY + acc_z, "gyro_x": gyro_x, "gyro_y": gyro_y, "gyro_z": gyro_z}
 
 

@@ -1,0 +1,64 @@
+"""EDA section: tables carry the result's numbers; figures have the expected traces and toggles."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.conftest import make_toy_context
+from workbench.report.model import Figure, ReportContext, Table, Text
+from workbench.report.sections.eda import info
+from workbench.stages.eda import STAGE, EdaParams
+
+
+@pytest.fixture
+def section(tmp_path):
+    ctx = make_toy_context(workdir=tmp_path)
+    res = STAGE(ctx, EdaParams(bins=12, max_points_per_run=10))
+    rc = ReportContext(config=ctx.config, dataset=ctx.dataset, splits=ctx.splits, manifest={})
+    return res, info(res, rc)
+
+
+def _blocks(section, kind, title_part=""):
+    return [b for b in section.blocks if isinstance(b, kind) and title_part in getattr(b, "title", "")]
+
+
+def test_tables_equal_result(section):
+    res, sec = section
+    bal = _blocks(sec, Table, "Class balance")[0].frame
+    assert bal["count"].tolist() == res.class_balance["count"].tolist()
+    summ = _blocks(sec, Table, "Summary")[0].frame.set_index("feature")
+    assert summ.loc["f1", "mean"] == res.summary.loc["f1", "mean"]
+    assert summ.loc["f2", "kurtosis"] == res.summary.loc["f2", "kurtosis"]
+    fits = _blocks(sec, Table, "Distribution fits")[0].frame.set_index("feature")
+    for _, r in res.fits.iterrows():
+        got = fits.loc[r["feature"], f"aic_{r['family']}"]
+        assert (np.isnan(got) and np.isnan(r["aic"])) or got == r["aic"]
+    assert fits["best"].to_dict() == res.best_family
+    verdicts = [b.text for b in sec.blocks if isinstance(b, Text) and b.kind == "verdict"]
+    assert verdicts == [res.verdict]
+
+
+def test_histograms_have_class_toggle(section):
+    res, sec = section
+    fig = _blocks(sec, Figure, "Histogram of f2")[0].figure
+    assert len(fig.data) == 1 + 3
+    assert list(fig.data[0].y) == res.histograms["f2"].counts.tolist()
+    for k in range(3):
+        assert list(fig.data[1 + k].y) == res.histograms["f2"].by_class[k].tolist()
+        assert fig.data[1 + k].name == res.classes[k]
+    buttons = fig.layout.updatemenus[0].buttons
+    assert [b.label for b in buttons] == ["overall", "by class"]
+    assert buttons[1].args[0]["visible"] == [False, True, True, True]
+
+
+def test_correlation_and_timeseries(section):
+    res, sec = section
+    heat = _blocks(sec, Figure, "correlations")[0].figure.data[0]
+    np.testing.assert_array_equal(np.asarray(heat.z), res.pearson.to_numpy())
+    ts = _blocks(sec, Figure, "Time series")[0]
+    n_runs, n_vars = len(res.timeseries), len(res.timeseries[0].values)
+    assert len(ts.figure.data) == n_runs * n_vars
+    assert len(ts.figure.layout.updatemenus[0].buttons) == n_runs
+    assert "Downsampled" in ts.caption
+    assert sum(trace.visible for trace in ts.figure.data) == n_vars

@@ -1,0 +1,500 @@
+"""The deployable model artefact: export the chosen model, load it back only after verifying it.
+
+Format (``.wbm``, "workbench model"): one ZIP archive holding exactly two members,
+
+``manifest.json``
+    format name and version, the SHA-256 and size of the payload, and everything a rover team
+    needs to run and audit the model: task, selected features (in the estimator's column order),
+    classes and class edges, the feature-extraction recipe (window length, ``|T|``, variance
+    signals, batch-name -> feature-name mapping), metrics, the training-data fingerprint, the study
+    name, the ModelSpec, the estimator's type, the non-default types the payload needs, and library
+    versions;
+``model.skops``
+    the fitted estimator serialised with :mod:`skops.io` (no pickle).
+
+and the archive comment ``wbm-sha256:<64 hex>``: the SHA-256 of every byte of the file before the
+comment (all members *and* all ZIP headers, including the comment-length field). So a change of
+any single byte of the file is detected: in the body the digest no longer matches, in the comment
+the digest is no longer the one stored.
+
+Why one file rather than ``model.skops`` + a ``.json`` sidecar: a rover team copies one file, the
+manifest cannot be separated from (or paired with the wrong) payload, and the whole-file digest
+covers the manifest too, which a sidecar holding the payload hash cannot do for itself.
+
+Loading order (:func:`load_model`), so that nothing from an unverified file is ever deserialised:
+
+1. the file exists and starts with the ZIP magic (a pickle, ``.joblib`` or anything else is refused
+   here, before any parsing);
+2. the archive comment holds the file digest, and the digest of the body matches it;
+3. the ZIP holds exactly ``manifest.json`` and ``model.skops`` (sizes bounded), the manifest parses
+   and names this format, and the payload's SHA-256 matches ``payload_sha256``;
+4. :func:`skops.io.get_untrusted_types` lists the types the payload would build; every one must be
+   on the allow-list (:func:`is_allowed_type`: classes from scikit-learn, NumPy or
+   ``workbench.estimators``) or the load is refused, naming the types;
+5. only then :func:`skops.io.load` with exactly those trusted types.
+
+The digest is an integrity check (corruption, truncation, accidental or naive edits, a wrong file
+under the right name). It has no secret, so it is not a proof of origin against someone who can
+recompute it; step 4 is what keeps such a file from running code on load.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import io
+import json
+import zipfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+
+from workbench.errors import ArtefactError
+
+if TYPE_CHECKING:
+    from workbench.deploy.predict import DeployedModel
+
+FORMAT = "workbench-model"
+FORMAT_VERSION = 1
+SUFFIX = ".wbm"
+MANIFEST = "manifest.json"
+PAYLOAD = "model.skops"
+_COMMENT_PREFIX = b"wbm-sha256:"
+_COMMENT_LEN = len(_COMMENT_PREFIX) + 64
+_ZIP_MAGIC = b"PK\x03\x04"
+#: Refuse archives whose members would inflate beyond this (a zip bomb, or not our file).
+MAX_MEMBER_BYTES = 2 * 1024**3
+MAX_MANIFEST_BYTES = 16 * 1024**2
+#: Module prefixes whose *classes* a workbench artefact may contain (skops trusts its own
+#: defaults -- builtins containers, numpy arrays -- without asking).
+ALLOWED_MODULE_PREFIXES: tuple[str, ...] = ("sklearn.", "numpy.", "workbench.estimators.")
+
+
+# --------------------------------------------------------------------------- recipe and schema
+
+
+@dataclass(frozen=True)
+class FeatureRecipeSpec:
+    """How raw 100 Hz streams become the model's features (paper 000 eqs. 23-26).
+
+    Attributes
+    ----------
+    n_window : int
+        Trailing window N_w of the sliding variances, in samples.
+    abs_torque : bool
+        Whether ``torque_abs = |T|`` is computed.
+    variance_signals : tuple of str
+        Raw columns whose population variance over the window is computed.
+    names : dict
+        Batch column name (``accel_x_var``, ``torque_abs``) -> feature name in the model's table
+        (``var_accel_x``); names not listed are kept as they are.
+    fs : float
+        Sampling rate the window was designed for (Hz).
+    """
+
+    n_window: int
+    abs_torque: bool
+    variance_signals: tuple[str, ...]
+    names: dict[str, str] = field(default_factory=dict)
+    fs: float = 100.0
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> FeatureRecipeSpec:
+        try:
+            return cls(n_window=int(d["n_window"]), abs_torque=bool(d["abs_torque"]),
+                       variance_signals=tuple(str(s) for s in d["variance_signals"]),
+                       names={str(k): str(v) for k, v in dict(d.get("names") or {}).items()},
+                       fs=float(d.get("fs", 100.0)))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ArtefactError(f"feature recipe must have n_window, abs_torque, variance_signals (and optional names, "
+                                f"fs); got {dict(d)!r} ({exc})", location="recipe") from None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"n_window": self.n_window, "abs_torque": self.abs_torque,
+                "variance_signals": list(self.variance_signals), "names": dict(self.names), "fs": self.fs}
+
+    def batch_names(self) -> list[str]:
+        """Column names :func:`~workbench.data.features.build_feature_table` produces, in its order."""
+        return (["torque_abs"] if self.abs_torque else []) + [f"{c}_var" for c in self.variance_signals]
+
+    def feature_name(self, batch_name: str) -> str:
+        return self.names.get(batch_name, batch_name)
+
+    def raw_columns(self) -> tuple[str, ...]:
+        """Raw signal columns the recipe reads, in the order the online estimator expects them."""
+        return (("torque",) if self.abs_torque else ()) + tuple(self.variance_signals)
+
+
+def recipe_from_feature_recipe(recipe) -> dict[str, Any]:
+    """The artefact recipe dict of a study's ``data.features`` (:class:`workbench.config.FeatureRecipe`).
+
+    Mirrors :func:`workbench.data.sources.simulated_single_wheel`: ``var_<col>`` is the sliding
+    variance of raw column ``<col>`` (batch name ``<col>_var``), ``torque_abs`` is ``|T|``.
+    """
+    signals = [f.removeprefix("var_") for f in recipe.features if f.startswith("var_")]
+    return {"n_window": int(recipe.variance_window), "abs_torque": "torque_abs" in recipe.features,
+            "variance_signals": signals, "names": {f"{s}_var": f"var_{s}" for s in signals}, "fs": 100.0}
+
+
+@dataclass(frozen=True)
+class ModelSchema:
+    """What a deployed model reads and writes.
+
+    Attributes
+    ----------
+    features : tuple of str
+        Feature columns of a feature table, in the estimator's order.
+    raw_columns : tuple of str or None
+        Raw columns a raw run needs (None when the model was trained on a user's feature table
+        without a recipe); the online estimator's array column order.
+    n_window : int or None
+        Samples before the first estimate of a run.
+    outputs : tuple of str
+        Columns :meth:`DeployedModel.predict_table` writes.
+    """
+
+    features: tuple[str, ...]
+    raw_columns: tuple[str, ...] | None
+    n_window: int | None
+    outputs: tuple[str, ...]
+
+
+# --------------------------------------------------------------------------- export
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, tuple | set | frozenset):
+        return list(value)
+    if hasattr(value, "model_dump"):
+        return value.model_dump(mode="json")
+    if isinstance(value, pd.DataFrame):
+        return value.to_dict(orient="list")
+    return str(value)
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def is_allowed_type(name: str) -> bool:
+    """Whether ``name`` (``module.Qualname`` as skops reports it) may be trusted on load.
+
+    Allowed: *classes* defined under :data:`ALLOWED_MODULE_PREFIXES`. The name must resolve, by
+    importing its module (only modules under those prefixes are ever imported), to a class whose
+    ``__module__`` is also under them -- so a re-exported foreign callable (``numpy.some_alias`` of
+    a builtin function) or a function is refused.
+    """
+    if not name.startswith(ALLOWED_MODULE_PREFIXES):
+        return False
+    module, _, qual = name.rpartition(".")
+    try:
+        obj = importlib.import_module(module)
+    except Exception:  # noqa: BLE001 - any import failure means "not a type we know"
+        return False
+    for part in qual.split("."):
+        obj = getattr(obj, part, None)
+        if obj is None:
+            return False
+    return isinstance(obj, type) and str(obj.__module__).startswith(ALLOWED_MODULE_PREFIXES)
+
+
+def _check_types(types: Sequence[str], source: str) -> list[str]:
+    bad = sorted(t for t in types if not is_allowed_type(t))
+    if bad:
+        raise ArtefactError(
+            f"the model payload would build type(s) {', '.join(bad)}, which are not on the allow-list "
+            f"(classes from {', '.join(p.rstrip('.') for p in ALLOWED_MODULE_PREFIXES)}); refusing to load it",
+            source=source)
+    return sorted(types)
+
+
+def estimator_kind(estimator: Any) -> str:
+    """``"gpr"``, ``"regressor"``, ``"discretised"`` (regressor wrapped as a classifier) or ``"classifier"``."""
+    from sklearn.base import is_regressor
+
+    from workbench.deploy.predict import final_step, is_gp
+
+    last = final_step(estimator)
+    if type(last).__name__ == "DiscretisedRegressor":
+        return "discretised"
+    if is_gp(last):
+        return "gpr"
+    return "regressor" if is_regressor(estimator) else "classifier"
+
+
+def export_model(
+    path: str | Path,
+    *,
+    estimator: Any,
+    features: Sequence[str],
+    classes: Sequence[str] | None = None,
+    class_edges: Sequence[float] | None = None,
+    recipe: Mapping[str, Any] | None = None,
+    task: str = "classification",
+    metrics: Mapping[str, Any] | None = None,
+    data_fingerprint: str | None = None,
+    study: str | None = None,
+    spec: Any = None,
+    simulated: bool | None = None,
+) -> Path:
+    """Write a fitted estimator and its metadata as a verified ``.wbm`` artefact (module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file; ``.wbm`` is appended when it has no suffix. Written to a temporary name and
+        renamed, so a reader never sees half a file.
+    estimator : fitted scikit-learn estimator
+        The final model (a Pipeline with its scaler, a tree, a forest, a GPR, a DiscretisedRegressor...).
+    features : sequence of str
+        Feature columns in the order the estimator was fitted on.
+    classes, class_edges : sequence, optional
+        Ordered class names and the inner edges (percent slip) that cut a regressor's output into
+        them (``edges[i-1] <= v < edges[i]``). A regressor on a classification task needs both.
+    recipe : mapping, optional
+        ``n_window``, ``abs_torque``, ``variance_signals``, ``names`` (batch -> feature name),
+        ``fs``: how raw streams become the features (see :func:`recipe_from_feature_recipe`).
+        Without it the model predicts feature tables only.
+    task : {"classification", "regression"}
+    metrics, data_fingerprint, study, spec
+        Provenance stored in the manifest (spec: a ModelSpec or a dict).
+    simulated : bool, optional
+        Whether the training data was simulated (stated in the manifest and by ``predict``).
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    import skops.io as sio
+
+    from workbench.engine.fingerprint import library_versions
+
+    path = Path(path)
+    if not path.suffix:
+        path = path.with_suffix(SUFFIX)
+    features = [str(f) for f in features]
+    if not features:
+        raise ArtefactError("features must list the estimator's input columns", location="features")
+    n_in = getattr(estimator, "n_features_in_", None)
+    if n_in is not None and int(n_in) != len(features):
+        raise ArtefactError(f"the estimator was fitted on {n_in} columns but {len(features)} features were given: "
+                            f"{features}", location="features")
+    if task not in ("classification", "regression"):
+        raise ArtefactError(f"task must be 'classification' or 'regression', got {task!r}", location="task")
+    kind = estimator_kind(estimator)
+    if class_edges is not None:
+        class_edges = [float(e) for e in class_edges]
+        if kind in ("regressor", "gpr") and (classes is None or len(classes) != len(class_edges) + 1):
+            raise ArtefactError(f"{len(class_edges)} class edges need {len(class_edges) + 1} classes, got "
+                                f"{None if classes is None else list(classes)}", location="class_edges")
+    if task == "classification" and kind in ("regressor", "gpr") and class_edges is None:
+        raise ArtefactError("a regressor on a classification task needs class_edges and classes to give a class",
+                            location="class_edges")
+    recipe_dict = FeatureRecipeSpec.from_dict(recipe).to_dict() if recipe is not None else None
+    if recipe_dict is not None:
+        spec_r = FeatureRecipeSpec.from_dict(recipe_dict)
+        produced = {spec_r.feature_name(b) for b in spec_r.batch_names()}
+        missing = [f for f in features if f not in produced]
+        if missing:
+            raise ArtefactError(f"the recipe does not produce feature(s) {missing}; it gives {sorted(produced)}",
+                                location="recipe")
+
+    payload = sio.dumps(estimator)
+    types = _check_types(sio.get_untrusted_types(data=payload), str(path))
+    spec_json = spec.model_dump(mode="json") if hasattr(spec, "model_dump") else spec
+    manifest = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "payload": PAYLOAD,
+        "payload_sha256": _sha256(payload),
+        "payload_bytes": len(payload),
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
+        "task": task,
+        "kind": kind,
+        "estimator_type": f"{type(estimator).__module__}.{type(estimator).__qualname__}",
+        "features": features,
+        "classes": [str(c) for c in classes] if classes is not None else None,
+        "class_edges": class_edges,
+        "recipe": recipe_dict,
+        "metrics": dict(metrics or {}),
+        "data_fingerprint": data_fingerprint,
+        "simulated": simulated,
+        "study": study,
+        "spec": spec_json,
+        "trusted_types": types,
+        "libraries": {**library_versions(), **_extra_versions()},
+    }
+    manifest_bytes = json.dumps(manifest, indent=2, sort_keys=True, default=_json_default).encode("utf-8")
+    data = _seal(manifest_bytes, payload)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_bytes(data)
+    tmp.replace(path)
+    return path
+
+
+def _extra_versions() -> dict[str, str]:
+    from importlib import metadata
+
+    out = {}
+    for dist in ("skops", "scipy"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = "absent"
+    return out
+
+
+def _seal(manifest: bytes, payload: bytes) -> bytes:
+    """ZIP the two members and put the SHA-256 of the body into the archive comment."""
+    buf = io.BytesIO()
+    # Fixed member timestamps: the outer layer adds no build-time noise of its own.
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for name, blob in ((MANIFEST, manifest), (PAYLOAD, payload)):
+            info = zipfile.ZipInfo(name, date_time=(2000, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            zf.writestr(info, blob)
+        zf.comment = b"\0" * _COMMENT_LEN  # placeholder of the final length: the EOCD length field is final
+    data = buf.getvalue()
+    body = data[:-_COMMENT_LEN]
+    return body + _COMMENT_PREFIX + _sha256(body).encode("ascii")
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a whole file (what a release note quotes)."""
+    return _sha256(Path(path).read_bytes())
+
+
+# --------------------------------------------------------------------------- load
+
+
+def _verify(path: Path) -> tuple[dict[str, Any], bytes, str]:
+    """Checks 1-3 of the module docstring; returns (manifest, payload bytes, file digest)."""
+    source = str(path)
+    expected = (f"expected a workbench model artefact ({SUFFIX}: a ZIP with {MANIFEST} and {PAYLOAD}, "
+                "written by workbench.deploy.export_model)")
+    if not path.exists():
+        raise ArtefactError(f"no such file; {expected}", source=source)
+    if not path.is_file():
+        raise ArtefactError(f"is not a file; {expected}", source=source)
+    data = path.read_bytes()
+    if not data.startswith(_ZIP_MAGIC):
+        what = "a Python pickle" if data[:1] == b"\x80" else "not a ZIP archive"
+        raise ArtefactError(f"is {what}; {expected}. Nothing was loaded.", source=source)
+    if len(data) < _COMMENT_LEN or not data[-_COMMENT_LEN:].startswith(_COMMENT_PREFIX):
+        raise ArtefactError(f"has no workbench digest in its archive comment; {expected}. Nothing was loaded.",
+                            source=source)
+    body, stored = data[:-_COMMENT_LEN], data[-64:]
+    digest = _sha256(body)
+    if stored != digest.encode("ascii"):
+        raise ArtefactError(
+            f"integrity check failed: the file's SHA-256 is {digest} but its stored digest is "
+            f"{stored.decode('ascii', 'replace')!r}; the file was modified or corrupted after export. Nothing was "
+            "loaded.", source=source)
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            names = sorted(zf.namelist())
+            if names != sorted([MANIFEST, PAYLOAD]):
+                raise ArtefactError(f"holds members {names}; {expected}", source=source)
+            sizes = {i.filename: i.file_size for i in zf.infolist()}
+            if sizes[MANIFEST] > MAX_MANIFEST_BYTES or sizes[PAYLOAD] > MAX_MEMBER_BYTES:
+                raise ArtefactError(f"members are implausibly large ({sizes}); {expected}", source=source)
+            manifest_bytes = zf.read(MANIFEST)
+            payload = zf.read(PAYLOAD)
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, OSError, EOFError, ValueError) as exc:
+        raise ArtefactError(f"is not a readable ZIP archive ({exc}); {expected}", source=source) from None
+    try:
+        manifest = json.loads(manifest_bytes.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ArtefactError(f"{MANIFEST} is not valid JSON ({exc})", source=source) from None
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
+        raise ArtefactError(f"{MANIFEST} does not name the format {FORMAT!r}; {expected}", source=source)
+    if manifest.get("format_version") != FORMAT_VERSION:
+        raise ArtefactError(f"format_version {manifest.get('format_version')!r} is not supported (this workbench "
+                            f"reads version {FORMAT_VERSION}); re-export the model", source=source)
+    if manifest.get("payload_sha256") != _sha256(payload):
+        raise ArtefactError(f"{PAYLOAD} does not match the SHA-256 recorded in {MANIFEST}; the artefact was "
+                            "modified. Nothing was loaded.", source=source)
+    return manifest, payload, _sha256(data)
+
+
+def read_manifest(path: str | Path) -> dict[str, Any]:
+    """The verified manifest of an artefact, without deserialising the model."""
+    return _verify(Path(path))[0]
+
+
+def load_model(path: str | Path) -> DeployedModel:
+    """Verify an artefact (module docstring, steps 1-5) and return the model ready to predict.
+
+    Raises
+    ------
+    ArtefactError
+        Naming the file and what was expected: missing file, not a ZIP (a pickle...), digest
+        mismatch (any changed byte), unexpected members, bad manifest, payload hash mismatch, or
+        a payload needing a type outside the allow-list.
+    """
+    import skops.io as sio
+
+    path = Path(path)
+    manifest, payload, digest = _verify(path)
+    try:
+        untrusted = sio.get_untrusted_types(data=payload)
+    except Exception as exc:  # noqa: BLE001 - skops raises various errors on a malformed payload
+        raise ArtefactError(f"{PAYLOAD} is not a valid skops file ({type(exc).__name__}: {exc})",
+                            source=str(path)) from None
+    trusted = _check_types(untrusted, str(path))
+    try:
+        estimator = sio.loads(payload, trusted=trusted)
+    except Exception as exc:  # noqa: BLE001
+        raise ArtefactError(f"{PAYLOAD} could not be loaded ({type(exc).__name__}: {exc})",
+                            source=str(path)) from None
+    from workbench.deploy.predict import DeployedModel
+
+    return DeployedModel(estimator=estimator, manifest=manifest, source=str(path), file_sha256=digest)
+
+
+def __getattr__(name: str):
+    # DeployedModel lives in predict.py (it needs the prediction code); re-exported here lazily
+    # so ``from workbench.deploy.artefact import DeployedModel`` works without an import cycle.
+    if name == "DeployedModel":
+        from workbench.deploy.predict import DeployedModel
+
+        return DeployedModel
+    raise AttributeError(name)
+
+
+# --------------------------------------------------------------------------- from a study
+
+
+def export_decision(path: str | Path, decision: Any, dataset: Any, *, config: Any = None) -> Path:
+    """Export the decision stage's chosen model (adapter over :class:`workbench.stages.decision.DecisionResult`).
+
+    Reads ``decision.estimator``, ``.features``, ``.spec``, ``.test_metrics`` / ``.cv_summary``;
+    classes, edges, task and fingerprint come from the study's ``dataset``, the feature recipe
+    from ``config.data.features`` when the data source is the simulated testbed (a user's
+    feature table has no recipe: the artefact then predicts feature tables only).
+    """
+    recipe = None
+    data = getattr(config, "data", None)
+    if data is not None and getattr(data, "source", None) == "simulated_single_wheel":
+        recipe = recipe_from_feature_recipe(data.features)
+    metrics = {"cv": dict(getattr(decision, "cv_summary", {}) or {}),
+               "test": dict(decision.test_metrics) if getattr(decision, "test_metrics", None) else None,
+               "metric": getattr(decision, "metric", None), "chosen": getattr(decision, "chosen", None)}
+    return export_model(
+        path, estimator=decision.estimator, features=tuple(decision.features),
+        classes=tuple(dataset.classes) if dataset.classes else None,
+        class_edges=tuple(dataset.class_edges) if dataset.class_edges else None,
+        recipe=recipe, task=dataset.task, metrics=metrics, data_fingerprint=dataset.fingerprint,
+        study=getattr(config, "name", None), spec=decision.spec, simulated=bool(getattr(dataset, "simulated", False)),
+    )

@@ -1,0 +1,194 @@
+"""CLI commands ``workbench predict`` and ``workbench stream`` (wired into :mod:`workbench.cli`).
+
+``predict MODEL --input FILE [--output FILE] [--raw | --table] [--strict-columns]``
+    A feature table (CSV / Parquet / ARFF; the model's feature columns, validated against its
+    schema) or a raw run log (CSV / Parquet with the recipe's raw columns: torque, accel_x, ...).
+    The kind is detected from the columns unless ``--raw`` / ``--table`` says it.
+``stream MODEL --input FILE [--output FILE]``
+    Replays a raw run log sample by sample through :class:`workbench.online.OnlineSlipEstimator`
+    and writes the estimates with the per-sample latency.
+
+Output: CSV (or Parquet for a ``.parquet`` / ``.pq`` name); without ``--output``, CSV on stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from workbench.errors import DataError
+
+
+def _write(frame: pd.DataFrame, output: str | None) -> None:
+    if output is None:
+        frame.to_csv(sys.stdout, index=False)
+        return
+    out = Path(output)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if out.suffix.lower() in (".parquet", ".pq"):
+        frame.to_parquet(out, index=False)
+    elif out.suffix.lower() == ".csv":
+        frame.to_csv(out, index=False)
+    else:
+        raise DataError(f"output must end in .csv, .parquet or .pq, got {out.suffix or 'no suffix'!r}",
+                        source=str(out))
+
+
+def _note(args, text: str) -> None:
+    # Notes go to stderr so that stdout stays a clean CSV when no --output is given.
+    if not getattr(args, "quiet", False):
+        print(text, file=sys.stderr)
+
+
+def _read_feature_table(model, path: str, *, strict: bool) -> pd.DataFrame:
+    """The input table, validated against the model's schema (errors name file, column, row and line)."""
+    from workbench.data.io import SUPPORTED_SUFFIXES, _read_any
+    from workbench.data.validation import check_finite, to_float_column
+
+    source, raw = _read_any(path, SUPPORTED_SUFFIXES)
+    model.check_table(raw.frame.iloc[:0], source=source, strict=strict)  # column-level checks first
+    frame = raw.frame.copy()
+    for f in model.features:
+        frame[f] = to_float_column(raw.frame[f], column=f, source=source, locate=raw.locate)
+    check_finite(frame, list(model.features), source=source, locate=raw.locate, missing_hint=raw.missing_hint)
+    return frame
+
+
+def _read_raw_run(model, path: str) -> pd.DataFrame:
+    from workbench.data.io import SUPPORTED_SUFFIXES, _read_any, read_raw_table
+
+    recipe = model.recipe
+    _, raw = _read_any(path, {k: v for k, v in SUPPORTED_SUFFIXES.items() if v != "arff"})
+    columns = [str(c) for c in raw.frame.columns]
+    missing = [c for c in recipe.raw_columns() if c not in columns]
+    if missing:
+        raise DataError(f"raw run is missing column(s) {', '.join(map(repr, missing))}; the model's recipe reads "
+                        f"{list(recipe.raw_columns())}", source=path)
+    wanted = list(recipe.raw_columns()) + [c for c in ("run", "t", "slip") if c in columns]
+    return read_raw_table(path, columns=wanted)
+
+
+def _input_kind(model, path: str, args) -> str:
+    if getattr(args, "raw", False):
+        return "raw"
+    if getattr(args, "table", False) or model.recipe is None:
+        return "table"
+    from workbench.data.io import SUPPORTED_SUFFIXES, _read_any
+
+    _, raw = _read_any(path, SUPPORTED_SUFFIXES)
+    columns = set(map(str, raw.frame.columns))
+    if set(model.features) <= columns:
+        return "table"
+    if set(model.recipe.raw_columns()) <= columns:
+        return "raw"
+    missing_f = sorted(set(model.features) - columns)
+    missing_r = sorted(set(model.recipe.raw_columns()) - columns)
+    raise DataError(f"is neither a feature table (missing feature column(s) {missing_f}) nor a raw run (missing raw "
+                    f"column(s) {missing_r}); columns are {sorted(columns)}", source=path)
+
+
+def cmd_predict(args) -> int:
+    """``workbench predict``: predict a feature table or a raw run with an exported model."""
+    from workbench.deploy.artefact import load_model
+
+    model = load_model(args.model)
+    kind = _input_kind(model, str(args.input), args)
+    t0 = time.perf_counter()
+    if kind == "raw":
+        out = model.predict_raw(_read_raw_run(model, str(args.input)), source=str(args.input))
+    else:
+        frame = _read_feature_table(model, str(args.input), strict=getattr(args, "strict_columns", False))
+        out = model.predict_table(frame, source=str(args.input))
+    seconds = time.perf_counter() - t0
+    _write(out, args.output)
+    sim = " (trained on simulated data)" if model.manifest.get("simulated") else ""
+    _note(args, f"{args.model}{sim}: predicted {len(out)} rows from the {kind} input {args.input} in {seconds:.3f} s"
+          + (f"; wrote {args.output}" if args.output else ""))
+    return 0
+
+
+def replay(model, runs: pd.DataFrame) -> pd.DataFrame:
+    """Feed a raw log sample by sample through the online estimator; one row per estimate.
+
+    Columns: ``run``/``t`` when logged, ``index`` (sample within its run), the outputs of the
+    model's schema, and ``latency_us`` (update + prediction of that sample).
+    """
+    from workbench.online import OnlineSlipEstimator
+
+    est = OnlineSlipEstimator(model)
+    cols = list(est.columns)
+    values = runs[cols].to_numpy(dtype=float)
+    run_ids = runs["run"].to_numpy() if "run" in runs else np.zeros(len(runs), dtype=int)
+    times = runs["t"].to_numpy(dtype=float) if "t" in runs else None
+    rows = []
+    clock = time.perf_counter
+    previous = None
+    for i in range(len(values)):
+        if run_ids[i] != previous:  # windows never cross runs (as in the batch features)
+            est.reset()
+            previous = run_ids[i]
+        t0 = clock()
+        e = est.update(values[i])
+        dt = clock() - t0
+        if e is None:
+            continue
+        row = {"run": run_ids[i]}
+        if times is not None:
+            row["t"] = times[i]
+        row["index"] = e.index
+        if e.slip_class is not None:
+            row["class"] = e.slip_class
+        if e.slip is not None:
+            row["slip_estimate"] = e.slip
+        if e.slip_std is not None:
+            row["slip_std"] = e.slip_std
+        if e.proba is not None:
+            row.update({f"p_{k}": v for k, v in e.proba.items()})
+        row["latency_us"] = dt * 1e6
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def cmd_stream(args) -> int:
+    """``workbench stream``: replay a raw run through the online estimator."""
+    from workbench.deploy.artefact import load_model
+
+    model = load_model(args.model)
+    runs = _read_raw_run(model, str(args.input))
+    out = replay(model, runs)
+    _write(out, args.output)
+    if len(out):
+        lat = out["latency_us"].to_numpy()
+        _note(args, f"{args.model}: {len(out)} estimates from {len(runs)} samples; per-sample latency median "
+              f"{np.median(lat):.1f} us, p99 {np.percentile(lat, 99):.1f} us"
+              + (f"; wrote {args.output}" if args.output else ""))
+    else:
+        _note(args, f"{args.model}: no estimates: no run has the {model.recipe.n_window} samples of one window")
+    return 0
+
+
+def add_predict_parsers(subparsers) -> None:
+    """Add the ``predict`` and ``stream`` sub-commands to the CLI's sub-parser collection."""
+    p = subparsers.add_parser("predict", help="predict slip with an exported model (.wbm) on a feature table or raw run")
+    p.add_argument("model", type=Path, help="model artefact written by export_model (.wbm)")
+    p.add_argument("--input", required=True, help="feature table (.csv/.parquet/.arff) or raw run (.csv/.parquet)")
+    p.add_argument("--output", help="output .csv or .parquet (default: CSV on stdout)")
+    kind = p.add_mutually_exclusive_group()
+    kind.add_argument("--raw", action="store_true", help="the input is a raw run (default: detected by columns)")
+    kind.add_argument("--table", action="store_true", help="the input is a feature table")
+    p.add_argument("--strict-columns", action="store_true",
+                   help="refuse a feature table with columns beyond the model's features and run/t")
+    p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
+    p.set_defaults(func=cmd_predict)
+
+    s = subparsers.add_parser("stream", help="replay a raw run through the online slip estimator")
+    s.add_argument("model", type=Path, help="model artefact (.wbm)")
+    s.add_argument("--input", required=True, help="raw run log (.csv/.parquet) with the recipe's raw columns")
+    s.add_argument("--output", help="output .csv or .parquet (default: CSV on stdout)")
+    s.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
+    s.set_defaults(func=cmd_stream)
