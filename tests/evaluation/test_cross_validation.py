@@ -69,3 +69,18 @@ def test_dask_local_cluster_equals_joblib():
     assert np.array_equal(local.metrics["accuracy"], remote.metrics["accuracy"])
     assert np.array_equal(local.metrics["kappa"], remote.metrics["kappa"])
     assert np.array_equal(local.oof, remote.oof)
+
+
+def test_complete_folds_equals_one_run_over_all_folds():
+    from workbench.evaluation import complete_folds
+
+    ds, splits = _setup()
+    full = cross_validate("j48", ds, splits, seed=4)
+    first = cross_validate("j48", ds, splits, seed=4, folds=tuple(range(5)))
+    assert first.fold_ids == (0, 1, 2, 3, 4) and (first.oof[1] == -1).all()
+    merged = complete_folds(first, ds, splits, seed=4)
+    assert merged.fold_ids == tuple(range(len(splits.folds)))
+    for k in full.metrics:
+        assert np.array_equal(merged.metrics[k], full.metrics[k])
+    assert np.array_equal(merged.oof, full.oof) and np.array_equal(merged.n_test, full.n_test)
+    assert complete_folds(full, ds, splits, seed=4) is full

@@ -29,7 +29,7 @@ def _separable_dataset(n_per_class: int = 30, seed: int = 0) -> Dataset:
 
 def test_zero_r_accuracy_is_the_majority_share_of_each_test_fold(tmp_path):
     ctx = make_toy_context(_separable_dataset(), workdir=tmp_path)
-    res = STAGE(ctx, BaselinesParams(models=["zero_r", "j48"]))
+    res = STAGE(ctx, BaselinesParams(models=["zero_r", "j48"], repeats=None))
     y = ctx.dataset.y
     expected = []
     for fold in ctx.splits.folds:
@@ -44,7 +44,7 @@ def test_zero_r_accuracy_is_the_majority_share_of_each_test_fold(tmp_path):
 def test_every_models_scores_equal_direct_cross_validate_calls(tmp_path):
     ctx = make_toy_context(workdir=tmp_path)
     models = ["zero_r", "one_r", "j48", {"name": "j48", "label": "j48 leaf 5", "params": {"min_samples_leaf": 5}}]
-    res = STAGE(ctx, BaselinesParams(models=models, features=("f1", "f2")))
+    res = STAGE(ctx, BaselinesParams(models=models, features=("f1", "f2"), repeats=None))
     assert list(res.scores) == ["zero_r", "one_r", "j48", "j48 leaf 5"]
     for spec in models:
         direct = cross_validate(ModelSpec.coerce(spec), ctx.dataset, ctx.splits, seed=ctx.seed, features=("f1", "f2"))
@@ -115,3 +115,12 @@ def test_regression_study_is_refused_with_a_clear_error(tmp_path):
     ctx = type(ctx)(config=ctx.config, dataset=reg, splits=ctx.splits, seed=0, workdir=tmp_path)
     with pytest.raises(ConfigError, match="needs a classification study"):
         STAGE(ctx, BaselinesParams(models=["zero_r"]))
+
+
+def test_default_scores_the_first_repetition_only(tmp_path):
+    ctx = make_toy_context(workdir=tmp_path)  # 3 folds x 2 repetitions
+    res = STAGE(ctx, BaselinesParams(models=["zero_r", "j48"]))
+    first = tuple(i for i, f in enumerate(ctx.splits.folds) if f.repeat == 0)
+    direct = cross_validate("j48", ctx.dataset, ctx.splits, seed=ctx.seed, folds=first)
+    assert res.scores["j48"].fold_ids == first == (0, 1, 2)
+    np.testing.assert_array_equal(res.scores["j48"].metrics["accuracy"], direct.metrics["accuracy"])

@@ -131,3 +131,15 @@ def test_performance_six_models_10x10_on_13k_rows_reused(tmp_path):
     elapsed = time.perf_counter() - t0
     print(f"significance, 6 models x 100 folds x 13200 rows, reused scores: {elapsed:.3f} s; {res.timings}")
     assert len(res.primary.pairs) == 15 and elapsed < 5.0
+
+
+def test_partial_upstream_scores_are_extended_to_all_shared_folds(ctx):
+    from workbench.stages.baselines import STAGE as BASELINES
+    from workbench.stages.baselines import BaselinesParams
+
+    base = BASELINES(ctx, BaselinesParams(models=["zero_r", "j48"]))  # first repetition only
+    assert len(base.scores["j48"].fold_ids) < len(ctx.splits.folds)
+    res = STAGE(ctx, SignificanceParams(mcnemar=False), baselines=base)
+    full = cross_validate("j48", ctx.dataset, ctx.splits, seed=ctx.seed)
+    np.testing.assert_array_equal(res.scores["j48"].metrics["accuracy"], full.metrics["accuracy"])
+    assert any("Extended" in n for n in res.notes)

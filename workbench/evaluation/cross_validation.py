@@ -216,3 +216,58 @@ def fit_predict_holdout(spec: ModelSpec | str, dataset, train: np.ndarray, test:
         pred = np.asarray(dataset.classes, object)[discretise_codes(pred, dataset.class_edges)]
         return est, pred, value, (t1 - t0, t2 - t1)
     return est, np.asarray(pred), None, (t1 - t0, t2 - t1)
+
+
+def complete_folds(scores: FoldScores, dataset, splits: Splits, *, executor=None, seed: int = 0,
+                   on_done=None) -> FoldScores:
+    """``scores`` extended to every shared fold: the folds it lacks are fitted, the rest reused.
+
+    A stage may score models on part of the shared folds (e.g. baselines on the first
+    repetition, like Weka's Explorer) and a later stage on all of them (the 10 x 10 of Weka's
+    Experimenter) without refitting: per-fold seeds depend on the fold index only, so the merged
+    result equals a run over all folds at once.
+    """
+    all_ids = tuple(range(len(splits.folds)))
+    if tuple(scores.fold_ids) == all_ids or not scores.fold_ids:
+        return scores
+    ids = np.asarray(scores.fold_ids)
+    sizes = np.asarray([len(splits.folds[i].test) for i in ids if i < len(splits.folds)])
+    if ids.max() >= len(splits.folds) or (scores.n_test is not None and not np.array_equal(sizes, scores.n_test)) or (
+        scores.oof is not None and scores.oof.shape[1] != splits.n_rows
+    ):
+        from workbench.errors import UserError
+
+        raise UserError(
+            f"model '{scores.label}' was scored on folds that are not these shared folds; paired tests need every "
+            "model on the same folds"
+        )
+    missing = tuple(i for i in all_ids if i not in set(scores.fold_ids))
+    extra = cross_validate(scores.spec, dataset, splits, executor=executor, seed=seed, features=scores.features,
+                           folds=missing, on_done=on_done)
+    order = np.argsort(np.asarray(scores.fold_ids + missing))
+
+    def merge(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.concatenate([np.asarray(a), np.asarray(b)])[order]
+
+    def merge_oof(a, b):
+        if a is None:
+            return None
+        out = a.copy()
+        fill = b >= 0 if b.dtype.kind == "i" else ~np.isnan(b)
+        out[fill] = b[fill]
+        return out
+
+    return FoldScores(
+        label=scores.label,
+        spec=scores.spec,
+        metrics={k: merge(v, extra.metrics[k]) for k, v in scores.metrics.items()},
+        fit_seconds=merge(scores.fit_seconds, extra.fit_seconds),
+        predict_seconds=merge(scores.predict_seconds, extra.predict_seconds),
+        oof=merge_oof(scores.oof, extra.oof),
+        oof_value=merge_oof(scores.oof_value, extra.oof_value),
+        labels=scores.labels,
+        features=scores.features,
+        n_train=merge(scores.n_train, extra.n_train),
+        n_test=merge(scores.n_test, extra.n_test),
+        fold_ids=all_ids,
+    )

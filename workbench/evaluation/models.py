@@ -24,7 +24,7 @@ from sklearn.base import BaseEstimator, clone
 from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassifier, RandomForestRegressor
 from sklearn.linear_model import LogisticRegression, Ridge
 from sklearn.naive_bayes import GaussianNB
-from sklearn.neighbors import KNeighborsClassifier
+from sklearn.neighbors import KNeighborsClassifier, KNeighborsRegressor
 from sklearn.neural_network import MLPClassifier, MLPRegressor
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import MinMaxScaler, StandardScaler
@@ -62,6 +62,12 @@ def _krr(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
     from sklearn.kernel_ridge import KernelRidge
 
     return _scaled(KernelRidge(kernel="rbf", alpha=0.1, gamma=1.0 / max(n_features, 1)))
+
+
+def _bp(genetic: bool, seed: int) -> BaseEstimator:
+    from workbench.estimators.bp import BPRegressor, GABPRegressor
+
+    return GABPRegressor(random_state=seed) if genetic else BPRegressor(random_state=seed)
 
 
 #: name -> (factory(n_features, n_classes, seed), task)
@@ -103,6 +109,10 @@ ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
         "regression",
     ),
     "tree_regressor": (lambda p, k, s: DecisionTreeRegressor(min_samples_leaf=5, random_state=s), "regression"),
+    # paper 002's multi-output networks (they standardise inputs and outputs themselves)
+    "bp": (lambda p, k, s: _bp(False, s), "regression"),
+    "ga_bp": (lambda p, k, s: _bp(True, s), "regression"),
+    "knn_regressor": (lambda p, k, s: _scaled(KNeighborsRegressor(n_neighbors=10)), "regression"),
     "mlp_regressor": (
         lambda p, k, s: _scaled(MLPRegressor(hidden_layer_sizes=(16,), early_stopping=True, max_iter=500, random_state=s)),
         "regression",

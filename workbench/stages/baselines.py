@@ -64,6 +64,11 @@ class BaselinesParams(StageParams):
         Significance level applied to the Holm-adjusted p-values.
     correction
         Multiple-comparison correction over the models of one metric.
+    repeats
+        Score on the folds of the first ``repeats`` repetitions of the shared folds only
+        (default 1: one k-fold CV, as Weka's Explorer produced paper 001's Table I); ``null`` for
+        every repetition. The significance stage extends the scores to all shared folds
+        (reusing these) for its 10 x 10 paired tests.
     """
 
     models: tuple[ModelSpec, ...] = Field(default_factory=lambda: tuple(ModelSpec(name=m) for m in PAPER_001_MODELS))
@@ -72,6 +77,7 @@ class BaselinesParams(StageParams):
     features: tuple[str, ...] | None = None
     alpha: float = Field(0.05, gt=0, lt=1)
     correction: Literal["holm", "bonferroni", "bh", "none"] = "holm"
+    repeats: int | None = Field(1, ge=1)
 
     @field_validator("models", mode="before")
     @classmethod
@@ -230,7 +236,7 @@ def _tests(scores: dict[str, FoldScores], baseline: str, test_metrics: tuple[str
     return pd.concat(frames, ignore_index=True)
 
 
-@stage("baselines", version=1, params=BaselinesParams)
+@stage("baselines", version=2, params=BaselinesParams)
 def baselines(ctx, params: BaselinesParams) -> BaselinesResult:
     """Score the baseline line-up on the shared folds and test every model against ZeroR."""
     ds = ctx.dataset
@@ -249,13 +255,16 @@ def baselines(ctx, params: BaselinesParams) -> BaselinesResult:
     baseline = next(model_label(s) for s in specs if s.name == BASELINE and not s.params)
 
     scores: dict[str, FoldScores] = {}
-    n_folds = len(ctx.splits.folds)
+    fold_ids = tuple(
+        i for i, f in enumerate(ctx.splits.folds) if params.repeats is None or f.repeat < params.repeats
+    )
+    n_folds = len(fold_ids)
     for spec in specs:
         label = model_label(spec)
         with ctx.progress.task(f"baselines: {label}", total=n_folds) as advance:
             scores[label] = cross_validate(
                 spec, ds, ctx.splits, executor=ctx.executor, seed=ctx.seed, features=features,
-                on_done=advance,
+                folds=fold_ids, on_done=advance,
             )
     computed = set.intersection(*(set(fs.metrics) for fs in scores.values()))
     for key, names in (("metrics", params.metrics), ("test_metrics", params.test_metrics)):

@@ -42,7 +42,7 @@ from sklearn.model_selection import RepeatedKFold, RepeatedStratifiedKFold, Stra
 from workbench.data.splits import Fold, Splits
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError, DataError
-from workbench.evaluation import FoldScores, ModelSpec, cross_validate, fit_predict_holdout, model_label
+from workbench.evaluation import FoldScores, ModelSpec, complete_folds, cross_validate, fit_predict_holdout, model_label
 from workbench.stats import (
     HIGHER_IS_BETTER,
     WinTieLoss,
@@ -303,7 +303,7 @@ def five_by_two_splits(ctx: Any) -> Splits:
     return Splits("5x2cv", tuple(folds), splits.n_rows, 2, 5, pool, grouped=splits.grouped)
 
 
-@stage("significance", version=1, params=SignificanceParams)
+@stage("significance", version=2, params=SignificanceParams)
 def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None) -> SignificanceResult:
     """Corrected resampled t-tests (Holm), win/tie/loss, best group, McNemar and 5x2cv F over all candidates."""
     ds, splits = ctx.dataset, ctx.splits
@@ -342,6 +342,15 @@ def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None
             f"stage 'significance': needs at least 2 models to compare, got {len(scores)} "
             "(add the 'baselines' or 'tuning' stage, or list models under significance.models)"
         )
+    partial = [label for label, fs in scores.items() if fs.fold_ids and len(fs.fold_ids) < len(splits.folds)]
+    if partial:
+        n_fits = sum(len(splits.folds) - len(scores[label].fold_ids) for label in partial)
+        with ctx.progress.task("significance: completing the shared folds", n_fits) as advance:
+            for label in partial:
+                scores[label] = complete_folds(scores[label], ds, splits, executor=ctx.executor, seed=ctx.seed,
+                                               on_done=advance)
+        notes.append(f"Extended {len(partial)} model(s) scored on part of the shared folds to all "
+                     f"{len(splits.folds)} folds (the folds already scored were reused).")
     for label, fs in scores.items():
         _check_same_folds(label, fs, splits, params.metric)
     missing = [label for label, fs in scores.items() if params.metric not in fs.metrics]
