@@ -84,3 +84,18 @@ def test_complete_folds_equals_one_run_over_all_folds():
         assert np.array_equal(merged.metrics[k], full.metrics[k])
     assert np.array_equal(merged.oof, full.oof) and np.array_equal(merged.n_test, full.n_test)
     assert complete_folds(full, ds, splits, seed=4) is full
+
+
+def test_max_train_rows_subsamples_training_rows_only():
+    from workbench.evaluation.models import training_rows
+
+    ds, splits = _setup()
+    spec = ModelSpec(name="j48", max_train_rows=50)
+    assert "fit on <= 50 rows" in cross_validate(spec, ds, splits).label
+    f = splits.folds[0]
+    rows = training_rows(spec, f.train, 7)
+    assert len(rows) == 50 and set(rows) <= set(f.train)
+    assert np.array_equal(rows, training_rows(spec, f.train, 7))
+    assert training_rows(ModelSpec(name="j48"), f.train, 7) is f.train
+    res = cross_validate(spec, ds, splits, seed=2)
+    assert res.n_test.sum() == 2 * ds.n_rows  # every test row still predicted

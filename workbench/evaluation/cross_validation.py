@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from workbench.data.splits import Splits
-from workbench.evaluation.models import ModelSpec, build_model, model_label
+from workbench.evaluation.models import ModelSpec, build_model, model_label, training_rows
 
 
 @dataclass(frozen=True)
@@ -82,8 +82,9 @@ def fold_seed(study_seed: int, label: str, fold_index: int) -> int:
 
 def _run_job(job: _Job) -> tuple[np.ndarray, float, float]:
     est = build_model(job.spec, n_features=job.X.shape[1], n_classes=job.n_classes, seed=job.seed)
+    rows = training_rows(job.spec, job.train, job.seed)
     t0 = time.perf_counter()
-    est.fit(job.X[job.train], job.y_fit[job.train])
+    est.fit(job.X[rows], job.y_fit[rows])
     t1 = time.perf_counter()
     pred = est.predict(job.X[job.test])
     t2 = time.perf_counter()
@@ -206,8 +207,9 @@ def fit_predict_holdout(spec: ModelSpec | str, dataset, train: np.ndarray, test:
     regressor_on_classes = dataset.task == "classification" and spec.task == "regression"
     y_fit = dataset.y_continuous if regressor_on_classes else dataset.y
     est = build_model(spec, n_features=X.shape[1], n_classes=len(dataset.classes or ()), seed=seed)
+    rows = training_rows(spec, np.asarray(train), seed)
     t0 = time.perf_counter()
-    est.fit(X[train], y_fit[train])
+    est.fit(X[rows], y_fit[rows])
     t1 = time.perf_counter()
     pred = est.predict(X[test])
     t2 = time.perf_counter()

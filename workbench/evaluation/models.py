@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 from sklearn.base import BaseEstimator, clone
 from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassifier, RandomForestRegressor
@@ -128,6 +129,12 @@ class ModelSpec(BaseModel):
     name: str
     label: str | None = None
     params: dict[str, Any] = Field(default_factory=dict)
+    max_train_rows: int | None = Field(None, ge=10)
+    """Fit on at most this many training rows (a seeded random subsample of each training fold).
+
+    For learners whose cost grows super-linearly with rows (exact GPR O(n^3), kernel SVM ~O(n^2))
+    in large-data mode; declared in the study so the report can say it. Test rows are never
+    subsampled."""
 
     @field_validator("name")
     @classmethod
@@ -154,9 +161,18 @@ def model_label(spec: ModelSpec) -> str:
     """The display name: the label, else the zoo name with its overrides (``j48[min_samples_leaf=3]``)."""
     if spec.label:
         return spec.label
+    cap = f" (fit on <= {spec.max_train_rows} rows)" if spec.max_train_rows else ""
     if not spec.params:
-        return spec.name
-    return spec.name + "[" + ",".join(f"{k}={v}" for k, v in sorted(spec.params.items())) + "]"
+        return spec.name + cap
+    return spec.name + "[" + ",".join(f"{k}={v}" for k, v in sorted(spec.params.items())) + "]" + cap
+
+
+def training_rows(spec: ModelSpec, train: np.ndarray, seed: int) -> np.ndarray:
+    """The rows a fit uses: all of ``train``, or a seeded subsample of ``spec.max_train_rows``."""
+    cap = spec.max_train_rows
+    if cap is None or len(train) <= cap:
+        return train
+    return np.sort(np.random.default_rng(seed).choice(train, size=cap, replace=False))
 
 
 def _set_final(est: BaseEstimator, params: dict[str, Any]) -> BaseEstimator:
