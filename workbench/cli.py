@@ -83,7 +83,58 @@ def cmd_run_all(args) -> int:
         index = run_all(studies, Path(args.out), progress=progress, quiet=args.quiet)
     finally:
         progress.close()
+    from workbench.config import load_study
+
+    for study in studies:
+        config = load_study(study)
+        path = export_study_model(config, Path(args.out) / config.name / "model.wbm")
+        if path is not None:
+            _say(args, f"model of '{config.name}' written: {path}")
     _say(args, f"index written: {index}")
+    return 0
+
+
+def export_study_model(config, out: Path) -> Path | None:
+    """Write the study's chosen model (its cached decision result) as a verified .wbm artefact.
+
+    Returns None when the study has no decision stage; raises a UserError when it has one but no
+    cached run.
+    """
+    from workbench.data.sources import load_dataset
+    from workbench.deploy.artefact import export_decision
+    from workbench.engine.runner import default_workdir, load_latest_manifest
+    from workbench.engine.store import ResultStore
+    from workbench.errors import UserError
+
+    if "decision" not in config.stages:
+        return None
+    workdir = default_workdir()
+    manifest = load_latest_manifest(workdir, config.name)
+    key = next((s["key"] for s in (manifest or {}).get("stages", []) if s["name"] == "decision"), None)
+    store = ResultStore(workdir / "cache")
+    try:
+        decision = store.get(key) if key else None
+    except KeyError:
+        decision = None
+    if decision is None:
+        raise UserError(
+            f"no cached decision for study '{config.name}': run `workbench run {config.source_path}` first",
+            source=config.source_path,
+        )
+    return export_decision(out, decision, load_dataset(config, store=store), config=config)
+
+
+def cmd_export(args) -> int:
+    from workbench.config import load_study
+    from workbench.errors import ConfigError
+
+    config = load_study(args.study)
+    out = Path(args.out) if args.out else Path("reports") / config.name / "model.wbm"
+    path = export_study_model(config, out)
+    if path is None:
+        raise ConfigError("the study has no 'decision' stage, so there is no chosen model to export",
+                          source=str(args.study))
+    _say(args, f"model written: {path}  (use: workbench predict {path} --input FILE)")
     return 0
 
 
@@ -151,6 +202,12 @@ def build_parser() -> argparse.ArgumentParser:
     ra.add_argument("--out", default="reports", help="reports folder (default: reports)")
     ra.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
     ra.set_defaults(func=cmd_run_all)
+
+    ex = sub.add_parser("export", help="write the study's chosen model as a verified .wbm artefact")
+    ex.add_argument("study", type=Path)
+    ex.add_argument("--out", help="artefact path (default: reports/<study>/model.wbm)")
+    ex.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
+    ex.set_defaults(func=cmd_export)
 
     v = sub.add_parser("validate", help="check a study file and its stage graph without running it")
     v.add_argument("study", type=Path)
