@@ -19,6 +19,7 @@ splits:
   n_repeats: 10                # Weka Experimenter's 10 x 10 CV for the paired tests
 executor: {backend: joblib, n_jobs: -1}
 stages:
+  calibration: {}             # simulated vs papers 000/001, computed by this run
   eda: {}
   baselines:
     models: [zero_r, one_r, mlp, j48, random_forest, svm]

@@ -1,0 +1,54 @@
+"""Stage ``calibration``: the simulated dataset side by side with what papers 000/001 report.
+
+Computed by the run on the study's own dataset with :func:`workbench.sim.calibration.calibration_table`
+(class balance, distribution shapes, Weka-style Pearson merits, OneR / tree / MLP accuracy on a
+70/30 hold-out, torque-only vs all-features MAE); the paper side comes from the shipped
+``data/calibration/paper_figures.csv`` (each figure with its source). Only meaningful for the
+built-in single-wheel simulator, whose paper-000 features it needs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pandas as pd
+
+from workbench.engine.stage import StageParams, stage
+from workbench.errors import ConfigError
+
+#: study feature name -> the calibration module's name for it
+_NAMES = {"torque_abs": "torque_abs", "var_accel_x": "accel_x_var", "var_gyro_y": "gyro_y_var",
+          "var_accel_z": "accel_z_var"}
+
+
+class CalibrationParams(StageParams):
+    """No parameters: the hold-out split and the learners are seeded from the study seed."""
+
+
+@dataclass(frozen=True)
+class CalibrationResult:
+    table: pd.DataFrame
+    """quantity, paper, simulator, source, note."""
+    n_rows: int
+
+
+@stage("calibration", version=1, params=CalibrationParams)
+def calibration(ctx, params: CalibrationParams) -> CalibrationResult:
+    """Paper vs simulator figures for the built-in single-wheel dataset."""
+    from workbench.sim.calibration import calibration_table
+
+    ds = ctx.dataset
+    missing = [f for f in _NAMES if f not in ds.frame]
+    if not ds.simulated or missing or ds.continuous is None:
+        raise ConfigError(
+            "stage 'calibration' compares the built-in single-wheel simulator with papers 000/001; it needs "
+            f"data.source: simulated_single_wheel with the paper-000 features {list(_NAMES)}"
+            + (f" (missing: {missing})" if missing else "")
+        )
+    table = ds.frame.loc[:, list(_NAMES)].rename(columns=_NAMES)
+    table["slip"] = ds.frame[ds.continuous].to_numpy()
+    table["label"] = ds.frame[ds.target].astype(str).to_numpy()
+    return CalibrationResult(calibration_table(table, seed=ctx.seed), len(table))
+
+
+STAGE = calibration
