@@ -481,7 +481,11 @@ def _gp_fn(gpr: Any, want_std: bool) -> RowFn:
     size a 100 Hz GP can afford), ``var = kernel_.diag(x) - v . v``.
     """
     kernel, X_train, alpha = gpr.kernel_, gpr.X_train_, gpr.alpha_
-    y_std, y_mean = gpr._y_train_std, gpr._y_train_mean
+    # scikit-learn's GaussianProcessRegressor and FastGPRegressor name the target scaling differently.
+    if hasattr(gpr, "_y_train_std"):
+        y_std, y_mean = gpr._y_train_std, gpr._y_train_mean
+    else:
+        y_std, y_mean = gpr._y_scale, gpr._y_mean
     L = gpr.L_
 
     def gp(x):

@@ -1,0 +1,30 @@
+# Paper 000 (Gonzalez et al.): GPR / SVR / KRR slip regression discretised into low < 30 <= moderate < 60 <= high,
+# compared with an SVM classifier; 70/30 hold-out, plus repeated CV and leave-runs-out side by side.
+# Any table with a continuous target works: data: {source: table, path: ..., target: slip, task: regression}.
+name: regression_vs_classification
+description: Regressors vs classifiers on the same slip classes (paper 000), on simulated single-wheel data.
+seed: 0
+data:
+  source: simulated_single_wheel
+splits:
+  protocol: holdout
+  test_size: 0.3
+  n_splits: 5
+  n_repeats: 2
+stages:
+  regression_vs_classification:
+    regressors:
+      - {kind: gpr, label: GPR}
+      - {kind: svr, label: SVR, grid: {C: [10.0, 100.0], epsilon: [1.0, 5.0], gamma: [0.5, 2.0]}}
+      - {kind: krr, label: KRR, grid: {alpha: [0.01, 0.1], gamma: [0.5, 2.0]}}
+    classifiers:
+      - {name: svm_rbf, label: SVC}
+    kernel: {base: squared_exponential, ard: true, white_noise: true}
+    gpr_exact_threshold: 2000
+    gpr_subsample: 600
+    gpr_restarts: 1
+    protocols: [holdout, repeated_cv, leave_runs_out]
+    runs_splits: 5
+    ablation: true
+    torque_features: [torque_abs]
+    ablation_max_train: 3000

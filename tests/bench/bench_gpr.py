@@ -1,0 +1,87 @@
+"""Benchmark: FastGPRegressor's fast path vs exact GPR on the same 9,000-point training set.
+
+Run: ``.venv/bin/python tests/bench/bench_gpr.py [--n-train 9000] [--restarts 0] [--threads 1]``.
+Prints a table and writes ``reports/bench/gpr.json``. Pass criteria (issue #6): fast-path MAE
+within 2 % of exact GPR's, and fast fit + predict at least 5x faster. Data: the built-in
+*simulated* single-wheel testbed (default study data), features standardised on the training
+rows; both models use the same kernel (squared-exponential ARD + white noise), the same
+optimiser restarts and the same seed; only the rows the hyperparameters are fitted on differ.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def main(argv: list[str] | None = None) -> dict:
+    from sklearn.preprocessing import StandardScaler
+    from threadpoolctl import threadpool_limits
+
+    from workbench.config import parse_study
+    from workbench.data.sources import load_dataset
+    from workbench.estimators.gpr import FastGPRegressor
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n-train", type=int, default=9000)
+    ap.add_argument("--subsample", type=int, default=1000, help="rows the fast path fits hyperparameters on")
+    ap.add_argument("--restarts", type=int, default=0, help="optimiser restarts (both models)")
+    ap.add_argument("--threads", type=int, default=None, help="BLAS threads (default: library default)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[2] / "reports" / "bench" / "gpr.json"))
+    args = ap.parse_args(argv)
+
+    config = parse_study({"name": "bench_gpr", "seed": args.seed, "data": {"source": "simulated_single_wheel"}},
+                         "bench_gpr", {})
+    ds = load_dataset(config)
+    perm = np.random.default_rng(args.seed).permutation(ds.n_rows)
+    if args.n_train >= ds.n_rows:
+        raise SystemExit(f"--n-train must be below the {ds.n_rows} rows of the data")
+    train, test = perm[: args.n_train], perm[args.n_train :]
+    scaler = StandardScaler().fit(ds.X[train])
+    X, y = scaler.transform(ds.X), ds.y_continuous
+
+    rows = {}
+    with threadpool_limits(args.threads):
+        for name, fast in (("fast", True), ("exact", False)):
+            model = FastGPRegressor(fast=fast, subsample_size=args.subsample, n_restarts_optimizer=args.restarts,
+                                    random_state=args.seed)
+            t0 = time.perf_counter()
+            model.fit(X[train], y[train])
+            t1 = time.perf_counter()
+            mu, sd = model.predict(X[test], return_std=True)
+            t2 = time.perf_counter()
+            err = mu - y[test]
+            rows[name] = {
+                "path": model.path_, "n_hyperparameter": model.n_hyperparameter_, "kernel": str(model.kernel_),
+                "fit_seconds": t1 - t0, "predict_seconds": t2 - t1, "total_seconds": t2 - t0,
+                "mae": float(np.mean(np.abs(err))), "rmse": float(np.sqrt(np.mean(err**2))),
+                "coverage_95": float(np.mean(np.abs(err) <= 1.959964 * sd)),
+            }
+            print(f"{name:>5}: fit {t1 - t0:8.1f} s  predict {t2 - t1:6.1f} s  MAE {rows[name]['mae']:.3f}  "
+                  f"RMSE {rows[name]['rmse']:.3f}  95% coverage {rows[name]['coverage_95']:.3f}  {model.kernel_}",
+                  flush=True)
+    mae_ratio = rows["fast"]["mae"] / rows["exact"]["mae"]
+    speedup = rows["exact"]["total_seconds"] / rows["fast"]["total_seconds"]
+    report = {
+        "data": "simulated single-wheel testbed (built-in simulator; not real data)",
+        "n_train": len(train), "n_test": len(test), "subsample": args.subsample, "restarts": args.restarts,
+        "threads": args.threads, "seed": args.seed, "machine": platform.platform(), "results": rows,
+        "mae_ratio_fast_over_exact": mae_ratio, "speedup": speedup,
+        "pass_mae_within_2pct": bool(mae_ratio <= 1.02), "pass_5x_faster": bool(speedup >= 5.0),
+    }
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=2))
+    print(f"MAE fast/exact = {mae_ratio:.4f} (pass: {report['pass_mae_within_2pct']}); "
+          f"speed-up = {speedup:.1f}x (pass: {report['pass_5x_faster']}); wrote {out}")
+    return report
+
+
+if __name__ == "__main__":
+    main()
