@@ -95,7 +95,116 @@ class TableSource(Strict):
     """Optional continuous column kept beside a class target (error-vs-slip plots)."""
 
 
-DataSource = Annotated[SimulatedSingleWheel | TableSource, Field(discriminator="source")]
+class RawStream(Strict):
+    """One stream (file) of a raw run: which file, which columns, which time column."""
+
+    pattern: str
+    """File name inside a class folder, with ``{run}`` standing for the run id (``imu_{run}.csv``)."""
+    columns: tuple[str, ...]
+    """Signal columns kept (feature channels); names must be unique across the streams."""
+    time: str = "time"
+    """Time column in seconds; must strictly increase."""
+
+    @field_validator("pattern")
+    @classmethod
+    def _has_run(cls, v: str) -> str:
+        if v.count("{run}") != 1 or "/" in v or "\\" in v:
+            raise ValueError(f"pattern must be a file name containing '{{run}}' exactly once (e.g. 'imu_{{run}}.csv'), got {v!r}")
+        return v
+
+    @field_validator("columns")
+    @classmethod
+    def _some_columns(cls, v: tuple[str, ...]) -> tuple[str, ...]:
+        if not v or len(set(v)) != len(v):
+            raise ValueError(f"columns must be a non-empty list of distinct names, got {list(v)}")
+        return v
+
+
+AlignMethod = Literal["nearest", "linear", "cubic"]
+
+
+class AlignConfig(Strict):
+    """How the streams of one run are put on one time grid (``scipy.interpolate``)."""
+
+    reference: str
+    """Stream whose time stamps form the grid (or whose span it covers when ``rate`` is set)."""
+    method: AlignMethod = "linear"
+    """Nearest sample, linear or cubic-spline interpolation of the other streams onto the grid."""
+    per_stream: dict[str, AlignMethod] = Field(default_factory=dict)
+    """Method overrides by stream name (e.g. ``{pro: nearest}``: hold a 6.5 Hz stream's samples)."""
+    rate: float | None = Field(None, gt=0, le=100_000)
+    """Grid rate in Hz; default: the reference stream's own samples."""
+
+
+class WindowSpec(Strict):
+    """Moving windows cut from the aligned runs (optionally inside fixed blocks)."""
+
+    length_s: float = Field(1.7, gt=0)
+    stride_s: float = Field(0.1, gt=0)
+    per_class_stride: bool = False
+    """Widen the stride per class so that every class gets about as many windows as the smallest."""
+    block_s: float | None = Field(None, gt=0)
+    """Cut each run into non-overlapping blocks of this length (tail dropped); windows stay inside one block."""
+
+    @model_validator(mode="after")
+    def _window_fits_block(self) -> WindowSpec:
+        if self.block_s is not None and self.length_s > self.block_s:
+            raise ValueError(f"windows.length_s ({self.length_s}) must not exceed windows.block_s ({self.block_s})")
+        return self
+
+
+#: Per-channel window features (workbench.data.window_features.ALL_FEATURES).
+WindowFeature = Literal["mean", "std", "min", "max", "skew", "kurtosis", "rms", "welch_bands", "spectral_centroid"]
+
+
+class RawRunsSource(Strict):
+    """Multi-rate raw robot logs: one folder per class, several streams per run (e.g. BorealTC)."""
+
+    source: Literal["raw_runs"]
+    path: str
+    """Root folder; ``${VAR:-default}`` is expanded (the default applies when VAR is unset or empty)."""
+    streams: dict[str, RawStream]
+    label_from: Literal["folder"] = "folder"
+    """Where the class label comes from: the name of the run's folder under ``path``."""
+    classes: tuple[str, ...] | None = None
+    """Folders (classes) to use, in this order; default every folder, sorted."""
+    align: AlignConfig
+    windows: WindowSpec = WindowSpec()
+    features: tuple[WindowFeature, ...] = (
+        "mean", "std", "skew", "kurtosis", "rms", "min", "max", "welch_bands", "spectral_centroid",
+    )
+    """Per-channel window features (see :mod:`workbench.data.window_features`)."""
+    spectral_streams: tuple[str, ...] | None = None
+    """Streams whose channels get the spectral features; default the reference stream."""
+    bands: tuple[tuple[float, float], ...] = ((0.0, 2.0), (2.0, 5.0), (5.0, 10.0), (10.0, 20.0), (20.0, 50.0))
+    """Frequency bands (Hz, [low, high)) of ``welch_bands``."""
+    published: str | None = None
+    """Optional CSV of published figures to show beside the results (``model``, ``accuracy_pct``, ``source``...)."""
+
+    @model_validator(mode="after")
+    def _consistent(self) -> RawRunsSource:
+        if not self.streams:
+            raise ValueError("streams: expected at least one stream")
+        names = list(self.streams)
+        for key, value in [("align.reference", self.align.reference), *((f"align.per_stream.{k}", k) for k in self.align.per_stream)]:
+            if value not in self.streams:
+                raise ValueError(f"{key}: unknown stream {value!r}; streams are {', '.join(names)}")
+        for s in self.spectral_streams or ():
+            if s not in self.streams:
+                raise ValueError(f"spectral_streams: unknown stream {s!r}; streams are {', '.join(names)}")
+        seen: dict[str, str] = {}
+        for name, st in self.streams.items():
+            for c in st.columns:
+                if c in seen:
+                    raise ValueError(f"streams: column {c!r} appears in streams {seen[c]!r} and {name!r}; channel names must be unique")
+                seen[c] = name
+        for lo, hi in self.bands:
+            if not 0 <= lo < hi:
+                raise ValueError(f"bands: each band must be [low, high) with 0 <= low < high, got [{lo}, {hi}]")
+        return self
+
+
+DataSource = Annotated[SimulatedSingleWheel | TableSource | RawRunsSource, Field(discriminator="source")]
 
 
 # --------------------------------------------------------------------------- splits, executor
@@ -104,7 +213,7 @@ DataSource = Annotated[SimulatedSingleWheel | TableSource, Field(discriminator="
 class SplitConfig(Strict):
     """How the shared folds are made (once per study, from the seed)."""
 
-    protocol: Literal["repeated_kfold", "holdout", "dev_cv_test", "group_kfold", "leave_runs_out"] = (
+    protocol: Literal["repeated_kfold", "holdout", "dev_cv_test", "group_kfold", "leave_runs_out", "block_kfold"] = (
         "repeated_kfold"
     )
     n_splits: int = Field(10, ge=2, le=100)
@@ -114,7 +223,7 @@ class SplitConfig(Strict):
     fractions: tuple[float, float, float] = (0.2, 0.6, 0.2)
     """dev / CV / test fractions (``dev_cv_test``, paper 001)."""
     group: str = "run"
-    """Column naming the groups for group-aware protocols."""
+    """Column naming the groups for group-aware protocols (``block_kfold``: the block column)."""
     stratify: bool = True
 
     @field_validator("fractions")
@@ -240,7 +349,7 @@ def format_validation_error(
     loc = tuple(
         p
         for p in err["loc"]
-        if not (isinstance(p, str) and p in ("simulated_single_wheel", "table", "function-after"))
+        if not (isinstance(p, str) and p in ("simulated_single_wheel", "table", "raw_runs", "function-after"))
     )
     path = ".".join(str(p) for p in prefix + loc) or "(top level)"
     kind = err["type"]
@@ -260,6 +369,7 @@ def format_validation_error(
         msg = (
             f"key '{path}.source' must be one of 'simulated_single_wheel', 'table' "
             f"(got {_describe_input(err.get('input', {}).get('source') if isinstance(err.get('input'), Mapping) else err.get('input'))})"
+            " or 'raw_runs' (multi-rate raw logs, one folder per class)"
         )
     elif kind == "value_error":
         msg = f"key '{path}': {str(err['msg']).removeprefix('Value error, ')}"

@@ -9,6 +9,17 @@ Sources:
     rule so the error-analysis stage can build the 4-class labelling. Marked *simulated*.
 ``table``
     the user's CSV / Parquet / ARFF feature table, validated once at entry.
+``raw_runs``
+    multi-rate raw robot logs, one folder per class (e.g. BorealTC): streams read and aligned
+    (:mod:`workbench.data.runs`), cut into moving windows inside blocks
+    (:mod:`workbench.data.windows`), one row of per-channel window features per window
+    (:mod:`workbench.data.window_features`). Runs with a missing or unreadable stream are
+    skipped and listed in ``Dataset.notes`` (and ``extra["skipped_runs"]``).
+
+Paths (``data.path``) expand ``~``, ``$VAR`` and ``${VAR:-default}`` (the default applies when
+``VAR`` is unset or empty, as in the shell); a relative path is relative to the study file.
+E.g. ``path: ${WORKBENCH_BOREALTC_DIR:-../../shared/data/borealtc}`` lets that environment
+variable point a study at another copy of the data.
 
 The dataset is cached in the result store (key: the data section, the seed, the code version
 and library versions), so re-rendering a report or re-running a study does not simulate again.
@@ -17,6 +28,7 @@ and library versions), so re-rendering a report or re-running a study does not s
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -42,15 +54,38 @@ def dataset_key(config) -> str:
             extra = {"size": st.st_size, "mtime_ns": st.st_mtime_ns, "resolved": str(path)}
         except OSError:
             extra = {"resolved": str(path)}
+    elif data.source == "raw_runs":
+        extra = _folder_signature(resolve_path(data.path, config.source_path))
     return hash_json(
         {"what": "dataset", "version": DATA_VERSION, "data": data, "seed": config.seed, "file": extra,
          "libraries": library_versions()}
     )
 
 
+def _folder_signature(root: Path) -> dict:
+    """Names, sizes and mtimes of the files under ``root`` (a cheap change detector for the cache key)."""
+    files = []
+    try:
+        for p in sorted(root.rglob("*")):
+            if p.is_file():
+                st = p.stat()
+                files.append((str(p.relative_to(root)), st.st_size, st.st_mtime_ns))
+    except OSError:
+        pass
+    return {"resolved": str(root), "files": files}
+
+
+_DEFAULT_VAR = re.compile(r"\$\{([A-Za-z_][A-Za-z0-9_]*):-([^}]*)\}")
+
+
+def expand_defaults(text: str) -> str:
+    """Replace every ``${VAR:-default}`` by ``$VAR`` when set and non-empty, else by ``default``."""
+    return _DEFAULT_VAR.sub(lambda m: os.environ.get(m.group(1)) or m.group(2), text)
+
+
 def resolve_path(path: str, study_file: str | None) -> Path:
-    """Expand ``~`` and ``$VARS``; a relative path is taken relative to the study file's folder."""
-    expanded = Path(os.path.expandvars(os.path.expanduser(path)))
+    """Expand ``~``, ``${VAR:-default}`` and ``$VARS``; a relative path is relative to the study file's folder."""
+    expanded = Path(os.path.expandvars(os.path.expanduser(expand_defaults(path))))
     if expanded.is_absolute() or study_file is None:
         return expanded
     return (Path(study_file).resolve().parent / expanded).resolve()
@@ -68,6 +103,8 @@ def load_dataset(config, store=None) -> Dataset:
         dataset = simulated_single_wheel(config.data, seed=config.seed)
     elif config.data.source == "table":
         dataset = table_dataset(config.data, study_file=config.source_path, n_folds=config.splits.n_splits)
+    elif config.data.source == "raw_runs":
+        dataset = raw_runs_dataset(config.data, study_file=config.source_path)
     else:  # pragma: no cover - the config schema only admits the sources above
         raise DataError(f"unknown data source {config.data.source!r}")
     if store is not None:
@@ -193,4 +230,101 @@ def table_dataset(data, *, study_file: str | None, n_folds: int | None = None) -
         simulated=False,
         class_edges=edges,
         notes=tuple(loaded.warnings),
+    )
+
+
+def _read_published(path: Path) -> pd.DataFrame:
+    """A shipped table of published figures: needs ``model`` and numeric ``accuracy_pct``, and a ``source``."""
+    try:
+        table = pd.read_csv(path)
+    except (OSError, ValueError) as exc:
+        raise DataError(f"cannot read the published-figures table ({exc})", source=str(path)) from None
+    missing = [c for c in ("model", "accuracy_pct", "source") if c not in table.columns]
+    if missing:
+        raise DataError(f"published-figures table lacks column(s) {missing}; it has {list(table.columns)}",
+                        source=str(path))
+    if not pd.api.types.is_numeric_dtype(table["accuracy_pct"]):
+        raise DataError("column 'accuracy_pct' must be numeric (percent)", source=str(path))
+    return table
+
+
+def raw_runs_dataset(data, *, study_file: str | None) -> Dataset:
+    """Windows of multi-rate raw runs with per-channel window features (see the module docstring).
+
+    The frame holds the features, ``label`` (categorical, classes in folder order), ``run``
+    (``"<class>/<run id>"``), ``block`` (int, unique per run x block: the published protocol's
+    split unit), ``t`` (window start, s) and ``start`` (first grid sample of the window).
+    """
+    from workbench.data.runs import StreamSpec, load_runs
+    from workbench.data.window_features import window_feature_table
+    from workbench.data.windows import RunExtent, make_windows
+
+    root = resolve_path(data.path, study_file)
+    streams = [StreamSpec(name, s.pattern, tuple(s.columns), s.time) for name, s in data.streams.items()]
+    collection = load_runs(
+        root, streams, reference=data.align.reference, method=data.align.method,
+        per_stream=dict(data.align.per_stream), rate=data.align.rate,
+        classes=list(data.classes) if data.classes else None,
+    )
+    runs = collection.runs
+    w = data.windows
+    table = make_windows(
+        [RunExtent(r.key, r.label, r.n_samples, r.rate) for r in runs],
+        length_s=w.length_s, stride_s=w.stride_s, per_class_stride=w.per_class_stride, block_s=w.block_s,
+    )
+    spectral_streams = data.spectral_streams if data.spectral_streams is not None else (data.align.reference,)
+    spectral_channels = tuple(c for s in spectral_streams for c in data.streams[s].columns)
+    features = window_feature_table(runs, table, data.features, spectral_channels=spectral_channels,
+                                    bands=tuple(tuple(b) for b in data.bands))
+    wf = table.frame
+    by_key = {r.key: r for r in runs}
+    frame = features.copy()
+    classes = collection.classes
+    frame["label"] = pd.Categorical(wf["label"].to_numpy(), categories=list(classes))
+    frame["run"] = wf["run"].to_numpy()
+    frame["block"] = wf["block"].to_numpy()
+    frame["t"] = np.fromiter((by_key[k].t[i] for k, i in zip(wf["run"], wf["start"], strict=True)), float, len(wf))
+    frame["start"] = wf["start"].to_numpy()
+    published = None
+    if data.published:
+        published = _read_published(resolve_path(data.published, study_file))
+    rate = runs[0].rate
+    per_class = collection.runs_per_class()
+    counts = table.counts()
+    notes = [
+        f"{len(runs)} runs read from {root} ({', '.join(f'{c} {n}' for c, n in per_class.items())}); "
+        f"streams {', '.join(f'{s.name} ~{runs[0].rates[s.name]:.3g} Hz' for s in streams)} aligned onto the "
+        f"{data.align.reference} grid ({rate:.4g} Hz) by {data.align.method}"
+        + (f" ({', '.join(f'{k}: {v}' for k, v in data.align.per_stream.items())})" if data.align.per_stream else ""),
+        f"{len(collection.skipped)} run(s) skipped: " + ("; ".join(str(s) for s in collection.skipped) or "none"),
+        f"windows of {w.length_s} s ({table.length} samples)"
+        + (f" inside {w.block_s} s blocks ({table.block} samples, tail dropped)" if table.block else "")
+        + f", stride {'per class ' if w.per_class_stride else ''}"
+        + ", ".join(f"{c} {table.class_strides[c]}" for c in classes) + " samples; "
+        + "windows per class: " + ", ".join(f"{c} {counts.get(c, 0)}" for c in classes),
+    ]
+    return Dataset(
+        frame=frame,
+        features=tuple(features.columns),
+        target="label",
+        task="classification",
+        fingerprint=hash_frame(frame),
+        source=str(root),
+        classes=tuple(classes),
+        group="run",
+        time="t",
+        simulated=False,
+        notes=tuple(notes),
+        extra={
+            "skipped_runs": tuple((s.key, s.reason) for s in collection.skipped),
+            "runs_per_class": per_class,
+            "blocks_per_class": dict(table.blocks_per_class),
+            "windows_per_class": counts,
+            "class_strides": dict(table.class_strides),
+            "windows_per_block": dict(table.windows_per_block) if table.windows_per_block else None,
+            "window_samples": table.length,
+            "block_samples": table.block,
+            "grid_rate": rate,
+            "published": published,
+        },
     )

@@ -16,6 +16,12 @@ makes its own. Protocols (``splits.protocol`` in the study file):
     stratified by class where possible (StratifiedGroupKFold).
 ``leave_runs_out``
     one fold per group: train on every other run, test on this one.
+``block_kfold``
+    LaRocque et al. (IROS 2024)'s protocol: stratified k-fold over *blocks* (``group``
+    names the block column; each block has one class), ``StratifiedKFold(shuffle=True,
+    random_state=seed + repeat)`` on the blocks' labels in order of first appearance; every
+    row inherits its block's fold. Blocks never straddle folds, but blocks of one run do, so
+    this protocol still leaks run-level information (report it beside ``group_kfold``).
 
 100 Hz samples of one run are strongly autocorrelated: random row-level folds put neighbours
 of a test sample in the training set and flatter every model. The group protocols are the
@@ -29,10 +35,12 @@ from dataclasses import dataclass
 import numpy as np
 from sklearn.model_selection import (
     GroupKFold,
+    KFold,
     LeaveOneGroupOut,
     RepeatedKFold,
     RepeatedStratifiedKFold,
     StratifiedGroupKFold,
+    StratifiedKFold,
     train_test_split,
 )
 
@@ -107,6 +115,39 @@ def _check_folds_possible(y: np.ndarray, n_splits: int, what: str) -> None:
             f"splits.n_splits: {n_splits} stratified folds need at least {n_splits} rows per class in {what}; "
             f"too few: {small}"
         )
+
+
+def _block_kfold(y: np.ndarray, groups: np.ndarray, config, seed: int, stratify: bool) -> list[Fold]:
+    """(Stratified) k-fold over blocks (one label each); rows inherit their block's fold."""
+    uniq, first, inverse = np.unique(groups, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")  # blocks in order of first appearance
+    rank = np.empty(len(order), np.int64)
+    rank[order] = np.arange(len(order))
+    block_of_row = rank[inverse.ravel()]
+    block_label = y[first[order]]
+    mixed = np.flatnonzero(np.bincount(block_of_row, weights=(y != block_label[block_of_row]).astype(float)) > 0)
+    if stratify and mixed.size:
+        raise ConfigError(
+            f"splits.protocol 'block_kfold': block {uniq[order[mixed[0]]]!r} of column '{config.group}' holds rows of "
+            "more than one class; a block must have a single label"
+        )
+    if stratify:
+        _check_folds_possible(block_label, config.n_splits, f"the blocks of '{config.group}'")
+    elif len(block_label) < config.n_splits:
+        raise ConfigError(f"splits.n_splits: {config.n_splits} folds need at least as many blocks; found {len(block_label)}")
+    out: list[Fold] = []
+    for r in range(config.n_repeats):
+        if stratify:
+            it = StratifiedKFold(n_splits=config.n_splits, shuffle=True, random_state=seed + r).split(
+                np.zeros(len(block_label)), block_label)
+        else:
+            it = KFold(n_splits=config.n_splits, shuffle=True, random_state=seed + r).split(np.zeros(len(block_label)))
+        for k, (_, test_blocks) in enumerate(it):
+            in_test = np.zeros(len(block_label), bool)
+            in_test[test_blocks] = True
+            rows_test = in_test[block_of_row]
+            out.append(Fold(r, k, np.flatnonzero(~rows_test), np.flatnonzero(rows_test)))
+    return out
 
 
 def make_splits(
@@ -185,6 +226,13 @@ def make_splits(
                     it = GroupKFold(n_splits=config.n_splits).split(all_rows, y, relabel)
                 for k, (tr, te) in enumerate(it):
                     folds.append(Fold(r, k, tr, te))
+    elif protocol == "block_kfold":
+        if groups is None:
+            raise ConfigError(
+                f"splits.protocol 'block_kfold' needs a block column '{config.group}' in the data; it has none"
+            )
+        grouped = True
+        folds.extend(_block_kfold(y, np.asarray(groups), config, seed, stratify))
     else:  # pragma: no cover - the config schema forbids other values
         raise ConfigError(f"splits.protocol: unknown protocol {protocol!r}")
     n_repeats = 1 if protocol == "leave_runs_out" else config.n_repeats
