@@ -15,7 +15,7 @@ CASES = [
     ({**BASE, "sede": 1}, "unknown key 'sede'; did you mean 'seed'?"),
     ({**BASE, "seed": "abc"}, "key 'seed': expected a valid integer"),
     ({"name": "toy"}, "missing required key 'data'"),
-    ({**BASE, "data": {"source": "tabel", "path": "x"}}, "key 'data.source' must be one of 'simulated_single_wheel', 'table' (got 'tabel')"),
+    ({**BASE, "data": {"source": "tabel", "path": "x"}}, "key 'data.source' must be one of 'simulated_single_wheel', 'table', 'raw_runs', 'simulated_rover' (got 'tabel')"),
     ({**BASE, "data": {"source": "table", "path": "x.csv"}}, "missing required key 'data.target'"),
     ({**BASE, "data": {**BASE["data"], "featurs": ["a"]}}, "unknown key 'data.featurs'; did you mean 'data.features'?"),
     ({**BASE, "splits": {"protocol": "kfold"}}, "key 'splits.protocol': expected 'repeated_kfold', 'holdout'"),

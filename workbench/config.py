@@ -204,7 +204,32 @@ class RawRunsSource(Strict):
         return self
 
 
-DataSource = Annotated[SimulatedSingleWheel | TableSource | RawRunsSource, Field(discriminator="source")]
+class SimulatedRover(Strict):
+    """The built-in six-wheel rover simulator of paper 002's ground tests (simulated data)."""
+
+    source: Literal["simulated_rover"]
+    drives: int = Field(12, ge=2, le=10_000)
+    seed: int | None = None
+    """Simulator seed; defaults to the study seed."""
+    distance_range: tuple[float, float] = (1.5, 4.0)
+    """Planned drive length, m (uniform)."""
+    curvature_range: tuple[float, float] = (-0.1, 0.1)
+    """Planned curvature, 1/m (uniform; positive = right turn)."""
+    align: Literal["nearest", "linear", "cubic"] = "linear"
+    """How the 1 Hz motor streams are interpolated onto the 0.05 s pose grid."""
+    max_relative_change: float = Field(0.15, gt=0)
+    """Drop grid rows where a 1 Hz channel changes by more than this fraction between samples."""
+    redrives: bool = True
+    """Also simulate re-drives of the five published Zhurong sols for the path validation."""
+    options: dict[str, float] = Field(default_factory=dict)
+    """Overrides of the simulator's knobs (workbench.sim.rover.RoverOptions)."""
+
+
+SOURCES = ("simulated_single_wheel", "table", "raw_runs", "simulated_rover")
+
+DataSource = Annotated[
+    SimulatedSingleWheel | TableSource | RawRunsSource | SimulatedRover, Field(discriminator="source")
+]
 
 
 # --------------------------------------------------------------------------- splits, executor
@@ -213,9 +238,9 @@ DataSource = Annotated[SimulatedSingleWheel | TableSource | RawRunsSource, Field
 class SplitConfig(Strict):
     """How the shared folds are made (once per study, from the seed)."""
 
-    protocol: Literal["repeated_kfold", "holdout", "dev_cv_test", "group_kfold", "leave_runs_out", "block_kfold"] = (
-        "repeated_kfold"
-    )
+    protocol: Literal[
+        "repeated_kfold", "holdout", "repeated_holdout", "dev_cv_test", "group_kfold", "leave_runs_out", "block_kfold"
+    ] = "repeated_kfold"
     n_splits: int = Field(10, ge=2, le=100)
     n_repeats: int = Field(10, ge=1, le=100)
     test_size: float = Field(0.3, gt=0, lt=1)
@@ -349,7 +374,7 @@ def format_validation_error(
     loc = tuple(
         p
         for p in err["loc"]
-        if not (isinstance(p, str) and p in ("simulated_single_wheel", "table", "raw_runs", "function-after"))
+        if not (isinstance(p, str) and (p in SOURCES or p == "function-after"))
     )
     path = ".".join(str(p) for p in prefix + loc) or "(top level)"
     kind = err["type"]
@@ -366,11 +391,8 @@ def format_validation_error(
     elif kind == "missing":
         msg = f"missing required key '{path}'"
     elif kind in ("union_tag_invalid", "union_tag_not_found"):
-        msg = (
-            f"key '{path}.source' must be one of 'simulated_single_wheel', 'table' "
-            f"(got {_describe_input(err.get('input', {}).get('source') if isinstance(err.get('input'), Mapping) else err.get('input'))})"
-            " or 'raw_runs' (multi-rate raw logs, one folder per class)"
-        )
+        got = err.get("input", {}).get("source") if isinstance(err.get("input"), Mapping) else err.get("input")
+        msg = f"key '{path}.source' must be one of {', '.join(repr(x) for x in SOURCES)} (got {_describe_input(got)})"
     elif kind == "value_error":
         msg = f"key '{path}': {str(err['msg']).removeprefix('Value error, ')}"
     else:

@@ -81,3 +81,14 @@ def test_errors_name_the_key():
     ds = make_toy_dataset(n_runs=3)
     with pytest.raises(ConfigError, match="need at least 5 groups in 'run', found 3"):
         make_splits(SplitConfig(protocol="group_kfold", n_splits=5), ds.y, seed=0, groups=ds.groups)
+
+
+def test_repeated_holdout_draws_independent_partitions():
+    ds = make_toy_dataset(n_per_class=50)
+    cfg = SplitConfig(protocol="repeated_holdout", test_size=0.333, n_repeats=10, stratify=False)
+    s = make_splits(cfg, ds.y, seed=3, task="regression")
+    assert len(s.folds) == 10 and s.n_splits == 1 and s.n_repeats == 10
+    for f in s.folds:
+        assert len(f.test) == 50 and len(f.train) == 100 and np.intersect1d(f.train, f.test).size == 0
+    assert len({tuple(f.test) for f in s.folds}) == 10
+    assert s.test_train_ratio == pytest.approx(0.5)

@@ -105,6 +105,10 @@ def load_dataset(config, store=None) -> Dataset:
         dataset = table_dataset(config.data, study_file=config.source_path, n_folds=config.splits.n_splits)
     elif config.data.source == "raw_runs":
         dataset = raw_runs_dataset(config.data, study_file=config.source_path)
+    elif config.data.source == "simulated_rover":
+        from workbench.data.rover_dataset import simulated_rover
+
+        dataset = simulated_rover(config.data, seed=config.seed)
     else:  # pragma: no cover - the config schema only admits the sources above
         raise DataError(f"unknown data source {config.data.source!r}")
     if store is not None:

@@ -226,6 +226,11 @@ def make_splits(
                     it = GroupKFold(n_splits=config.n_splits).split(all_rows, y, relabel)
                 for k, (tr, te) in enumerate(it):
                     folds.append(Fold(r, k, tr, te))
+    elif protocol == "repeated_holdout":
+        # paper 002: n_repeats independent random hold-outs of test_size (66.7/33.3)
+        for r in range(config.n_repeats):
+            tr, te = train_test_split(all_rows, test_size=config.test_size, random_state=seed + r, stratify=strat)
+            folds.append(Fold(r, 0, np.sort(tr), np.sort(te)))
     elif protocol == "block_kfold":
         if groups is None:
             raise ConfigError(
@@ -236,5 +241,5 @@ def make_splits(
     else:  # pragma: no cover - the config schema forbids other values
         raise ConfigError(f"splits.protocol: unknown protocol {protocol!r}")
     n_repeats = 1 if protocol == "leave_runs_out" else config.n_repeats
-    n_splits = len(folds) if protocol == "leave_runs_out" else config.n_splits
+    n_splits = len(folds) if protocol == "leave_runs_out" else 1 if protocol == "repeated_holdout" else config.n_splits
     return Splits(protocol, tuple(folds), n, n_splits, n_repeats, np.asarray(pool), test, dev, grouped)
