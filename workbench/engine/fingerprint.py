@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+from functools import lru_cache
 from importlib import metadata
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -15,9 +17,32 @@ from pydantic import BaseModel
 TRACKED_LIBRARIES = ("workbench", "numpy", "scipy", "pandas", "scikit-learn", "optuna", "statsmodels")
 
 
+#: Parts of the package that cannot change a computed result (rendering, CLI, deployment).
+_PRESENTATION = ("report", "deploy", "cli.py", "__main__.py")
+
+
+@lru_cache(maxsize=1)
+def source_fingerprint() -> str:
+    """SHA-256 of the workbench's own computing code (every ``.py`` except presentation parts).
+
+    Part of every cache key: a release that changes how data is simulated or a model is scored
+    must not reuse results computed by the old code, even if the stage author forgot to bump a
+    stage ``version``. Report, CLI and deployment code are excluded, so re-styling a report does
+    not invalidate results.
+    """
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root)
+        if rel.parts[0] in _PRESENTATION:
+            continue
+        h.update(str(rel).encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
 def library_versions() -> dict[str, str]:
-    """Installed versions of the libraries in :data:`TRACKED_LIBRARIES`."""
-    out = {}
+    """Installed versions of the libraries in :data:`TRACKED_LIBRARIES` and the source fingerprint."""
+    out = {"workbench_source": source_fingerprint()[:16]}
     for name in TRACKED_LIBRARIES:
         dist = "slip-workbench" if name == "workbench" else name
         try:
