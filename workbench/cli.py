@@ -7,6 +7,7 @@ no traceback reaches the user for them.
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import sys
 import textwrap
@@ -164,6 +165,36 @@ def cmd_data_simulate(args) -> int:
     return 0
 
 
+#: OSErrors that mean "this path cannot be used" (the user's folders, not a workbench bug): a file
+#: where a folder should be, a read-only or full disk. Reported like a user error (one paragraph,
+#: exit 2) instead of a traceback; any other OSError still propagates.
+_PATH_ERRNOS = {
+    errno.EACCES: "permission denied: the folder is not writable; fix its permissions or choose another location",
+    errno.EPERM: "operation not permitted; fix the permissions or choose another location",
+    errno.EROFS: "the file system is read-only; choose another location",
+    errno.ENOTDIR: "a file is in the way where a folder is needed; move it or choose another location",
+    errno.EEXIST: "a file is in the way where a folder is needed; move it or choose another location",
+    errno.EISDIR: "a folder is in the way where a file is needed; move it or choose another location",
+    errno.ENOSPC: "no space left on the device",
+    errno.ENAMETOOLONG: "the path is too long",
+}
+
+
+def one_paragraph(text: str) -> str:
+    """The message as one line: line breaks and other control characters (which can come from the
+    user's own input, e.g. a YAML key with a newline) are shown escaped, never emitted raw."""
+    return "".join(c if c.isprintable() or c == " " else repr(c)[1:-1] for c in str(text).strip())
+
+
+def _path_error(exc: OSError) -> str | None:
+    """One-paragraph text for an OSError on a user's path, or None when it is not one."""
+    hint = _PATH_ERRNOS.get(exc.errno)
+    if hint is None or exc.filename is None:
+        return None
+    return (f"{exc.filename}: {exc.strerror}: {hint} (reports: --out; cache and manifests: the "
+            "WORKBENCH_HOME folder, default ./.workbench)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="workbench",
@@ -242,8 +273,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except WorkbenchError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {one_paragraph(str(exc))}", file=sys.stderr)
         return exc.exit_code
+    except OSError as exc:
+        text = _path_error(exc)
+        if text is None:
+            raise
+        print(f"error: {one_paragraph(text)}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("interrupted; completed stages are cached and will be reused", file=sys.stderr)
         return 130

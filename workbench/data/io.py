@@ -32,6 +32,7 @@ from workbench.data.arff import read_arff_text
 from workbench.data.validation import (
     RowLocator,
     check_finite,
+    check_magnitude,
     check_time_column,
     check_unique_names,
     closest_names,
@@ -514,6 +515,7 @@ def load_table(
         out[c] = raw.frame[c]
     frame = pd.DataFrame(out)
     check_finite(frame, list(frame.columns), source=source, locate=raw.locate, missing_hint=raw.missing_hint)
+    check_magnitude(frame, features + ([target] if task == "regression" else []), source=source, locate=raw.locate)
     for c in kept:
         if not pd.api.types.is_numeric_dtype(frame[c].dtype):
             frame[c] = frame[c].astype(str)
@@ -626,4 +628,5 @@ def read_raw_table(path: str | Path, *, columns: Sequence[str] | None = None) ->
             out[c] = to_float_column(s, column=c, source=source, locate=raw.locate)
     frame = pd.DataFrame(out)
     check_finite(frame, wanted, source=source, locate=raw.locate, missing_hint=raw.missing_hint)
+    check_magnitude(frame, wanted, source=source, locate=raw.locate)
     return frame.reset_index(drop=True)

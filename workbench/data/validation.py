@@ -198,6 +198,46 @@ def check_finite(frame: pd.DataFrame, columns: Sequence[str], *, source: str, lo
     raise DataError(message, source=source, location=f"column {col!r}, {locate(i)}")
 
 
+#: Largest magnitude accepted in a numeric column. Variances, Pearson correlations and scaling sum
+#: squares: above ~1.3e154 a single square overflows float64 to inf and every statistic of the
+#: column becomes inf/NaN without an error (1e308 is finite, its square is not). 1e150 leaves
+#: room for sums over ~1e8 rows.
+MAX_MAGNITUDE = 1e150
+
+
+def check_magnitude(frame: pd.DataFrame, columns: Sequence[str], *, source: str, locate: RowLocator,
+                    limit: float = MAX_MAGNITUDE) -> None:
+    """Raise on the first (lowest row, then leftmost column) value with ``|x| > limit``.
+
+    Raises
+    ------
+    DataError
+        ``"<source>: column 'x', row 3 (line 4): value 1e+308 is too large (|x| > 1e+150): its
+        square overflows float64, so variances and correlations would be inf; rescale the column"``.
+    """
+    best: tuple[int, int] | None = None
+    for order, col in enumerate(columns):
+        s = frame[col]
+        if not pd.api.types.is_numeric_dtype(s.dtype) or pd.api.types.is_bool_dtype(s.dtype):
+            continue
+        values = s.to_numpy(dtype="float64", na_value=np.nan)
+        with np.errstate(invalid="ignore"):
+            bad = np.abs(values) > limit
+        if bad.any():
+            i = _first_true(bad)
+            if best is None or (i, order) < best:
+                best = (i, order)
+    if best is None:
+        return
+    i, order = best
+    col = columns[order]
+    raise DataError(
+        f"value {float(frame[col].iloc[i]):g} is too large (|x| > {limit:g}): its square overflows float64, "
+        "so variances and correlations would be inf; rescale the column (e.g. change its units)",
+        source=source, location=f"column {col!r}, {locate(i)}",
+    )
+
+
 def constant_columns(frame: pd.DataFrame, columns: Sequence[str]) -> list[str]:
     """Columns in ``columns`` whose every value is equal (a feature that carries no information)."""
     out = []

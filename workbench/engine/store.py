@@ -4,9 +4,12 @@ An entry is a folder named by its cache key holding ``result.joblib`` and ``meta
 (stage, key, timings, SHA-256 of the result file). It is written completely under a temporary
 name in the same file system and then renamed into place: ``rename`` is atomic, so a reader sees
 either no entry or a whole one, never a half-written file — also when the writer is killed.
-Two writers of the same key race harmlessly: the loser's rename fails and its copy is dropped.
-On read the result file's hash is checked; an entry that fails the check is treated as a miss
-and removed.
+Two writers of the same key race harmlessly: a complete entry is never replaced (the second
+writer drops its copy), and a stale or corrupt entry is first renamed aside (atomic) before it is
+deleted, so a reader never sees a folder being emptied under it.
+On read the result file is opened once, hashed and unpickled from that same open file (no window
+in which another writer could swap the file between the check and the load); an entry that fails
+the check is treated as a miss and removed -- only if it is still the file that failed.
 
 The cache holds only what this workbench wrote on this machine; it is read with joblib (pickle).
 Model artefacts meant to travel are exported separately with a verified format.
@@ -70,16 +73,44 @@ class ResultStore:
         entry = self._dir(key)
         meta = self.meta(key)
         result = entry / _RESULT
-        if meta is None or not result.exists():
-            raise KeyError(key)
-        if _sha256(result) != meta.get("sha256"):
-            shutil.rmtree(entry, ignore_errors=True)
+        if meta is None:
             raise KeyError(key)
         try:
-            return joblib.load(result)
-        except Exception:  # unreadable despite the hash: drop it and recompute
-            shutil.rmtree(entry, ignore_errors=True)
+            fh = result.open("rb")
+        except OSError:
             raise KeyError(key) from None
+        with fh:
+            h = hashlib.sha256()
+            for chunk in iter(lambda: fh.read(1 << 20), b""):
+                h.update(chunk)
+            ok = h.hexdigest() == meta.get("sha256")
+            if ok:
+                fh.seek(0)
+                try:
+                    return joblib.load(fh)
+                except Exception:  # unreadable despite the hash: drop it and recompute
+                    pass
+            self._drop_if_same(entry, result, os.fstat(fh.fileno()))
+        raise KeyError(key)
+
+    def _drop_if_same(self, entry: Path, result: Path, seen: os.stat_result) -> None:
+        """Remove a corrupt entry, unless another writer has meanwhile put a new one in its place."""
+        try:
+            now = result.stat()
+        except OSError:
+            return
+        if (now.st_dev, now.st_ino) == (seen.st_dev, seen.st_ino):
+            self._discard(entry)
+
+    def _discard(self, entry: Path) -> None:
+        """Rename ``entry`` into the staging area (atomic), then delete it there."""
+        self.tmp.mkdir(parents=True, exist_ok=True)
+        trash = self.tmp / f"stale-{entry.name[:12]}-{uuid.uuid4().hex[:8]}"
+        try:
+            os.rename(entry, trash)
+        except OSError:  # already gone (or replaced and renamed by someone else)
+            return
+        shutil.rmtree(trash, ignore_errors=True)
 
     def put(self, key: str, value: Any, meta: dict[str, Any] | None = None) -> None:
         """Write ``value`` under ``key`` atomically (temp folder + rename)."""
@@ -97,12 +128,18 @@ class ResultStore:
                 os.fsync(fh.fileno())
             os.replace(meta_tmp, staging / _META)
             final.parent.mkdir(parents=True, exist_ok=True)
-            if final.exists():  # a stale or corrupt entry: replace it
-                shutil.rmtree(final, ignore_errors=True)
+            # Race fix: the old code rmtree'd any existing folder here -- including a *complete*
+            # entry another process had just renamed into place, under the feet of its readers.
+            # A complete entry now wins (same key = same content); only a stale one is replaced,
+            # and it is renamed aside first so it vanishes atomically.
+            if self.meta(key) is not None:
+                return
+            if final.exists():
+                self._discard(final)
             try:
                 os.rename(staging, final)
             except OSError:
-                if self.meta(key) is None:  # lost a race to a broken writer: keep ours
+                if self.meta(key) is None:  # neither ours nor another writer's entry landed
                     raise
         finally:
             shutil.rmtree(staging, ignore_errors=True)
