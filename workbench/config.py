@@ -93,6 +93,9 @@ class TableSource(Strict):
     """When the target is continuous slip (percent), discretise it by these edges."""
     continuous_target: str | None = None
     """Optional continuous column kept beside a class target (error-vs-slip plots)."""
+    drop_out_of_range: bool = False
+    """With ``labels``: drop rows whose slip is outside [0, 100] % (paper 001's cleaning, counted in the
+    report) instead of refusing the table."""
 
 
 class RawStream(Strict):

@@ -222,9 +222,7 @@ CASES: list[Case] = [
                                       "d.csv": csv_text([(r[0], r[1], v) for r, v in zip(
                                           good_rows(), [10, 20, -5, 40, 50, 45, 70, 80, 90, 15, 35, 65],
                                           strict=True)], header="f1,f2,slip")}, R,
-         ("d.csv", "column 'slip'", "row 3", "-5"),
-         xfail="workbench/data/sources.py table_dataset classes slip -5 % as 'low' silently (the simulated "
-               "source drops slip outside [0, 100] %); owner: data sources"),
+         ("d.csv", "column 'slip'", "row 3", "-5", "outside [0, 100] %")),
     Case("table_file_not_found", {**T}, R, ("d.csv", "file not found")),
     Case("table_suggests_near_name", {**T, "D.csv": csv_text()}, R, ("d.csv", "file not found", "did you mean 'D.csv'")),
     Case("table_is_directory", {**T, "d.csv/x": "1"}, R, ("d.csv", "is a directory")),

@@ -211,7 +211,33 @@ def table_dataset(data, *, study_file: str | None, n_folds: int | None = None) -
     continuous = data.continuous_target if data.continuous_target in frame else None
     edges = None
     target = data.target
+    notes = list(loaded.warnings)
     if discretise:
+        from workbench.data.cleaning import drop_out_of_range_slip
+
+        # A continuous target cut by slip edges is slip in percent. Outside [0, 100] % it is an
+        # error naming the first bad row, unless the study asks for paper 001's cleaning (drop such
+        # rows and count them) -- never a silent "-5 % is low".
+        values = frame[data.target].to_numpy(dtype=float)
+        bad = np.flatnonzero((values < 0) | (values > 100))
+        if len(bad) and not data.drop_out_of_range:
+            raise DataError(
+                f"value {values[bad[0]]:g} is outside [0, 100] % ({len(bad)} such rows); data.labels cuts a slip "
+                "percentage. Fix the data, or set data.drop_out_of_range: true to drop such rows as paper 001 did "
+                "(the count is reported)",
+                source=str(path),
+                location=f"column '{data.target}', row {bad[0] + 1}",
+            )
+        frame, n_out = drop_out_of_range_slip(frame, column=data.target)
+        if n_out:
+            notes.append(
+                f"cleaning (paper 001): dropped {n_out} of {loaded.n_rows} rows with '{data.target}' outside [0, 100] %"
+            )
+        if frame.empty:
+            raise DataError(
+                f"column '{data.target}': no row has a value in [0, 100] %; data.labels cuts a slip percentage",
+                source=str(path),
+            )
         edges = tuple(float(e) for e in data.labels.edges)
         classes = tuple(data.labels.names)
         values = frame[data.target].to_numpy(dtype=float)
@@ -233,7 +259,7 @@ def table_dataset(data, *, study_file: str | None, n_folds: int | None = None) -
         time="t" if "t" in frame else None,
         simulated=False,
         class_edges=edges,
-        notes=tuple(loaded.warnings),
+        notes=tuple(notes),
     )
 
 

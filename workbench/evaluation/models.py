@@ -150,11 +150,32 @@ class ModelSpec(BaseModel):
 
     @classmethod
     def coerce(cls, value: Any) -> ModelSpec:
-        return value if isinstance(value, ModelSpec) else cls(name=value) if isinstance(value, str) else cls(**value)
+        """A spec from a zoo name, a ``{name, label, params}`` mapping or a spec.
+
+        Raises ``ValueError`` (which pydantic reports with the key path) for anything else.
+        """
+        if isinstance(value, ModelSpec):
+            return value
+        if isinstance(value, str):
+            return cls(name=value)
+        if isinstance(value, dict):
+            return cls(**value)
+        raise ValueError(
+            f"a model is a zoo name (e.g. 'j48') or a mapping {{name, label, params}}, got {value!r}"
+        )
 
     @property
     def task(self) -> str:
         return ZOO[self.name][1]
+
+
+def coerce_models(value: Any) -> tuple[ModelSpec, ...]:
+    """A tuple of specs from one model or a list of them (study-file ``models:`` keys)."""
+    if isinstance(value, str | dict | ModelSpec):
+        value = [value]
+    if not isinstance(value, list | tuple):
+        raise ValueError(f"expected a list of models (zoo names or {{name, label, params}} mappings), got {value!r}")
+    return tuple(ModelSpec.coerce(m) for m in value)
 
 
 def model_label(spec: ModelSpec) -> str:

@@ -1,0 +1,56 @@
+"""Data sources: the simulated testbed dataset and user tables with continuous slip targets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from workbench.config import parse_study
+from workbench.data.sources import load_dataset, resolve_path
+from workbench.engine.store import ResultStore
+from workbench.errors import DataError
+
+
+def _table_study(tmp_path, frame, **data):
+    path = tmp_path / "t.csv"
+    frame.to_csv(path, index=False)
+    raw = {"name": "t", "data": {"source": "table", "path": str(path), **data}, "splits": {"n_splits": 2}}
+    return parse_study(raw, str(tmp_path / "s.yaml"), {})
+
+
+def test_continuous_slip_is_cleaned_and_cut_into_classes(tmp_path):
+    frame = pd.DataFrame({"f": np.arange(8.0), "slip": [-5, 10, 29.9, 30, 59, 60, 100, 120]})
+    labels = {"edges": [30, 60], "names": ["low", "moderate", "high"]}
+    with pytest.raises(DataError, match="column 'slip', row 1: value -5 is outside \\[0, 100\\] % \\(2 such rows\\)"):
+        load_dataset(_table_study(tmp_path, frame, target="slip", labels=labels))
+    cfg = _table_study(tmp_path, frame, target="slip", labels=labels, drop_out_of_range=True)
+    ds = load_dataset(cfg)
+    assert ds.target == "slip_class" and ds.continuous == "slip" and ds.class_edges == (30.0, 60.0)
+    assert ds.frame["slip"].tolist() == [10, 29.9, 30, 59, 60, 100]
+    assert ds.frame["slip_class"].astype(str).tolist() == ["low", "low", "moderate", "moderate", "high", "high"]
+    assert any("dropped 2 of 8 rows" in n for n in ds.notes)
+
+
+def test_all_rows_out_of_range_is_an_error(tmp_path):
+    frame = pd.DataFrame({"f": [1.0, 2.0], "slip": [-1.0, 101.0]})
+    cfg = _table_study(tmp_path, frame, target="slip", labels={"edges": [30, 60], "names": ["a", "b", "c"]},
+                       drop_out_of_range=True)
+    with pytest.raises(DataError, match="no row has a value in \\[0, 100\\]"):
+        load_dataset(cfg)
+
+
+def test_simulated_dataset_is_cached_and_flagged(tmp_path):
+    cfg = parse_study({"name": "s", "data": {"source": "simulated_single_wheel", "runs": 2}}, "s.yaml", {})
+    store = ResultStore(tmp_path)
+    a = load_dataset(cfg, store=store)
+    b = load_dataset(cfg, store=store)
+    assert a.simulated and "simulated" in a.source and a.fingerprint == b.fingerprint
+    assert {"embedded", "run", "t", "slip"} <= set(a.frame.columns)
+    assert a.classes == ("low", "moderate", "high")
+
+
+def test_resolve_path_relative_to_study_and_env(tmp_path, monkeypatch):
+    assert resolve_path("d/x.csv", str(tmp_path / "p" / "s.yaml")) == (tmp_path / "p" / "d" / "x.csv").resolve()
+    monkeypatch.setenv("WB_TEST_DIR", str(tmp_path))
+    assert resolve_path("$WB_TEST_DIR/x.csv", None) == tmp_path / "x.csv"
