@@ -320,12 +320,9 @@ CASES: list[Case] = [
     Case("study_unknown_model", {"s.yaml": SIM_STUDY + "stages: {baselines: {models: [j49]}}\n"}, V,
          ("s.yaml", "stages.baselines.models", "j49", "j48")),
     Case("study_model_list_null", {"s.yaml": SIM_STUDY + "stages: {baselines: {models: null}}\n"}, V,
-         ("s.yaml", "stages.baselines.models"),
-         xfail="ModelSpec.coerce (workbench/evaluation/models.py) raises TypeError for null/number/list; "
-               "should raise ValueError so config reports the key (owner: evaluation)"),
+         ("s.yaml", "stages.baselines.models", "expected a list of models")),
     Case("study_model_is_a_number", {"s.yaml": SIM_STUDY + "stages: {wrapper_selection: {model: 5}}\n"}, V,
-         ("s.yaml", "stages.wrapper_selection.model"),
-         xfail="ModelSpec.coerce (workbench/evaluation/models.py) raises TypeError for null/number/list"),
+         ("s.yaml", "stages.wrapper_selection.model", "a model is a zoo name")),
     Case("study_bad_optuna_space_bounds", {"s.yaml": SIM_STUDY + "stages: {tuning: {search: {j48: {model: j48, space: "
                                                                  "{max_depth: {type: int, low: 9, high: 3}}}}}}\n"}, V,
          ("s.yaml", "stages.tuning.search.j48.space.max_depth", "'low' must be below 'high'")),

@@ -102,9 +102,10 @@ def _trial(i: int, delay: float, root: Path, reference: dict) -> dict:
 
 def test_kill_at_random_moments_then_resume(tmp_path, reference):
     rng = random.Random(SEED)
-    # Delays cover start-up (imports), data simulation and every stage of a cold run; two trials
-    # run side by side (and the machine may be shared), so a killed run is slower than the reference.
-    span = max(4.0, reference["wall"] * 2.5)
+    # Delays cover start-up (imports), data simulation and every stage of a cold run. Two trials
+    # run side by side, so a trial is a little slower than the reference: a span of about one
+    # reference run kills most trials whether the machine is busy or idle.
+    span = max(3.0, reference["wall"] * 1.1)
     delays = [rng.uniform(0.3, span) for _ in range(N_TRIALS)]
     with ThreadPoolExecutor(max_workers=2) as pool:
         stats = list(pool.map(lambda a: _trial(a[0], a[1], tmp_path, reference), enumerate(delays)))

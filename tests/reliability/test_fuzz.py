@@ -225,27 +225,9 @@ def mutated_study(draw):
     return raw
 
 
-def _known_model_coerce_gap(exc: BaseException) -> bool:
-    """KNOWN GAP (reported, not ours to fix): the stages' ``mode="before"`` model validators
-    (``_coerce*`` in workbench/stages/*.py, iterating ``None``) and ``ModelSpec.coerce``
-    (workbench/evaluation/models.py, ``**`` on a number/list) raise TypeError; pydantic only
-    converts ValueError/AssertionError, and parse_study catches only ValidationError, so it escapes.
-    See the strict xfail catalogue cases ``study_model_list_null`` and ``study_model_is_a_number``."""
-    import traceback
-
-    frames = traceback.extract_tb(exc.__traceback__)
-    return isinstance(exc, TypeError) and any(
-        (f.name == "coerce" and f.filename.endswith("evaluation/models.py"))
-        or (f.name.startswith("_coerce") and "/workbench/stages/" in f.filename) for f in frames)
-
-
 def _assert_config_or_user_error(raw, source="s.yaml"):
     try:
         config = parse_study(raw, source)
-    except TypeError as exc:
-        if _known_model_coerce_gap(exc):
-            return None
-        raise
     except WorkbenchError as exc:
         assert isinstance(exc, UserError)
         assert str(exc).startswith(f"{source}: ") and "\n" not in one_paragraph(str(exc))
@@ -272,9 +254,6 @@ def test_load_study_on_yaml_text(raw, noise, where):
     path = _file(".yaml", text)
     try:
         load_study(path)
-    except TypeError as exc:
-        if not _known_model_coerce_gap(exc):
-            raise
     except WorkbenchError as exc:
         assert isinstance(exc, UserError) and str(exc).startswith(str(path)) and "\n" not in one_paragraph(str(exc))
 

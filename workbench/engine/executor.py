@@ -56,7 +56,11 @@ class JoblibExecutor(Executor):
 
     def map(self, fn, items, on_done=None):
         items = list(items)
-        if self.n_jobs == 1 or len(items) <= 1:
+        # A single item still goes to a worker when the study asked for a pool: loky caps each
+        # worker's BLAS/OpenMP threads (cpu_count // n_jobs), while in this process an OpenMP
+        # learner (e.g. HistGradientBoosting) spins on every core and, on a loaded machine, ran
+        # ~8x slower than in a worker (measured: 253 s vs 32 s for one fit on BorealTC windows).
+        if self.n_jobs == 1 or not items:
             return super().map(fn, items, on_done)
         out = []
         # return_as="generator" keeps order and lets the progress bar advance as results arrive.
@@ -90,11 +94,26 @@ class DaskExecutor(Executor):
             raise ConfigError(f"executor.address: cannot reach the Dask scheduler at {address!r} ({exc})") from None
         self.n_workers = len(self.client.scheduler_info().get("workers", {})) or n_workers
 
+    #: numpy fields of a dataclass work item at least this large are scattered once, not pickled per item.
+    scatter_bytes = 1 << 18
+
     def map(self, fn, items, on_done=None):
         from distributed import as_completed
 
         items: Sequence[Any] = list(items)
-        futures = self.client.map(fn, items, pure=False)
+        stripped, shared = _strip_arrays(items, self.scatter_bytes)
+        if shared:
+            # Each large array (e.g. the feature matrix every fold job refers to) travels to the
+            # workers once, instead of once per work item through the scheduler.
+            keys = list(shared)
+            scattered = dict(zip(keys, self.client.scatter([shared[k] for k in keys], broadcast=False), strict=True))
+            futures = [
+                self.client.submit(_call_with_arrays, fn, item, {name: scattered[k] for name, k in refs.items()},
+                                   pure=False)
+                for item, refs in stripped
+            ]
+        else:
+            futures = self.client.map(fn, items, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         out: list[Any] = [None] * len(items)
         for fut in as_completed(futures):
@@ -107,6 +126,37 @@ class DaskExecutor(Executor):
         self.client.close()
         if self._cluster is not None:
             self._cluster.close()
+
+
+def _strip_arrays(items: Sequence[Any], min_bytes: int) -> tuple[list[tuple[Any, dict[str, int]]], dict[int, Any]]:
+    """Dataclass items with their large numpy fields set to None, plus those arrays by identity.
+
+    Returns ``([(item_without_arrays, {field: array_id})], {array_id: array})``; empty ``shared``
+    when no item has such a field (then the items are sent as they are).
+    """
+    import dataclasses
+
+    import numpy as np
+
+    shared: dict[int, Any] = {}
+    out: list[tuple[Any, dict[str, int]]] = []
+    for item in items:
+        refs: dict[str, int] = {}
+        if dataclasses.is_dataclass(item) and not isinstance(item, type):
+            for f in dataclasses.fields(item):
+                v = getattr(item, f.name)
+                if isinstance(v, np.ndarray) and v.nbytes >= min_bytes:
+                    shared.setdefault(id(v), v)
+                    refs[f.name] = id(v)
+        out.append((dataclasses.replace(item, **dict.fromkeys(refs)) if refs else item, refs))
+    return out, shared
+
+
+def _call_with_arrays(fn: Callable[[Any], Any], item: Any, arrays: dict[str, Any]) -> Any:
+    """Worker side of :meth:`DaskExecutor.map`: put the scattered arrays back into the item and call ``fn``."""
+    import dataclasses
+
+    return fn(dataclasses.replace(item, **arrays) if arrays else item)
 
 
 def make_executor(config: Any) -> Executor:

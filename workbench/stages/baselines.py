@@ -26,7 +26,15 @@ from pydantic import Field, field_validator, model_validator
 
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
-from workbench.evaluation import FoldScores, ModelSpec, build_model, cross_validate, model_label
+from workbench.evaluation import (
+    CVRequest,
+    FoldScores,
+    ModelSpec,
+    build_model,
+    cross_validate_many,
+    model_label,
+)
+from workbench.evaluation.models import coerce_models
 from workbench.stats import HIGHER_IS_BETTER, adjust_pvalues, corrected_ttest
 
 #: Paper 001's line-up (Table I): ZeroR, OneR, MLP, J48, Random Forest, SMO.
@@ -82,9 +90,7 @@ class BaselinesParams(StageParams):
     @field_validator("models", mode="before")
     @classmethod
     def _coerce_models(cls, v):
-        if isinstance(v, str | dict | ModelSpec):
-            v = [v]
-        return tuple(ModelSpec.coerce(m) for m in v)
+        return coerce_models(v)
 
     @field_validator("metrics", "test_metrics")
     @classmethod
@@ -259,13 +265,14 @@ def baselines(ctx, params: BaselinesParams) -> BaselinesResult:
         i for i, f in enumerate(ctx.splits.folds) if params.repeats is None or f.repeat < params.repeats
     )
     n_folds = len(fold_ids)
-    for spec in specs:
-        label = model_label(spec)
-        with ctx.progress.task(f"baselines: {label}", total=n_folds) as advance:
-            scores[label] = cross_validate(
-                spec, ds, ctx.splits, executor=ctx.executor, seed=ctx.seed, features=features,
-                folds=fold_ids, on_done=advance,
-            )
+    # Every (model, fold) fit in one executor map: no idle workers at the tail of each model.
+    with ctx.progress.task(f"baselines: {len(specs)} models x {n_folds} folds", total=len(specs) * n_folds) as advance:
+        many = cross_validate_many(
+            [CVRequest(spec, features, fold_ids) for spec in specs], ds, ctx.splits, executor=ctx.executor,
+            seed=ctx.seed, on_done=advance,
+        )
+    for spec, fs in zip(specs, many, strict=True):
+        scores[model_label(spec)] = fs
     computed = set.intersection(*(set(fs.metrics) for fs in scores.values()))
     for key, names in (("metrics", params.metrics), ("test_metrics", params.test_metrics)):
         missing = [m for m in names if m not in computed]

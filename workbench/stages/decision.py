@@ -169,6 +169,26 @@ def _tuned_vs_default(sig: SignificanceResult, tuning: Any) -> pd.DataFrame | No
     return pd.concat(rows, ignore_index=True) if rows else None
 
 
+@dataclass(frozen=True)
+class _RefitJob:
+    spec: ModelSpec
+    dataset: Any
+    train: np.ndarray
+    test: np.ndarray
+    seed: int
+    features: tuple[str, ...]
+
+
+def _refit_job(job: _RefitJob):
+    return fit_predict_holdout(job.spec, job.dataset, job.train, job.test, seed=job.seed, features=job.features)
+
+
+def _refit(ctx, spec: ModelSpec, train, test, seed: int, features: tuple[str, ...]):
+    """The final fit, through the executor (a worker's capped thread pool; a Dask worker when scaled out)."""
+    job = _RefitJob(spec, ctx.dataset, np.asarray(train), np.asarray(test), seed, tuple(features))
+    return ctx.executor.map(_refit_job, [job])[0]
+
+
 @stage("decision", version=1, params=DecisionParams)
 def decision(ctx, params: DecisionParams, *, significance: SignificanceResult, tuning=None) -> DecisionResult:
     """Best model unless a simpler one is not significantly worse; refit on train, score once on test."""
@@ -232,7 +252,7 @@ def decision(ctx, params: DecisionParams, *, significance: SignificanceResult, t
     test = splits.test
     has_test = test is not None and len(test) > 0
     if has_test:
-        est, pred, value, _ = fit_predict_holdout(spec, ds, splits.train, test, seed=seed, features=features)
+        est, pred, value, _ = _refit(ctx, spec, splits.train, test, seed, features)
         pred = np.asarray(pred, dtype=object)
         y_test = ds.y[test]
         if ds.task == "classification":
@@ -254,7 +274,7 @@ def decision(ctx, params: DecisionParams, *, significance: SignificanceResult, t
         # No test part: fit the deployable model on every CV row; fit_predict_holdout predicts at least one
         # row, which is discarded (it is not a test score).
         train = splits.train
-        est, _, _, _ = fit_predict_holdout(spec, ds, train, train[:1], seed=seed, features=features)
+        est, _, _, _ = _refit(ctx, spec, train, train[:1], seed, features)
         pred = test_metrics = test_confusion = per_class = None
         notes.append(f"The '{splits.protocol}' protocol has no untouched test set: the final model is fitted on all "
                      f"{len(train)} CV rows and only cross-validated figures are reported.")

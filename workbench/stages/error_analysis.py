@@ -305,12 +305,10 @@ def _misclassified(models: dict[str, FoldScores], y_codes: np.ndarray, ds: Any, 
                         "true": np.asarray(classes, object)[y_codes[order]],
                         "most_common_wrong": [classes[int(np.argmax(wrong_as[i]))] if n_wrong[i] else None
                                               for i in order]})
-    for col in (ds.group, ds.time, ds.continuous):
-        if col and col in frame:
-            out[col] = frame[col].to_numpy()[order]
-    for f in ds.features:
-        out[f] = frame[f].to_numpy()[order]
-    return out
+    extra = {col: frame[col].to_numpy()[order] for col in (ds.group, ds.time, ds.continuous) if col and col in frame}
+    extra.update({f: frame[f].to_numpy()[order] for f in ds.features if f not in extra})
+    # One concat instead of a column insert per feature (wide window-feature tables fragment the frame).
+    return pd.concat([out, pd.DataFrame(extra, index=out.index)], axis=1)
 
 
 def _contrast(fs: FoldScores, y_codes: np.ndarray, ds: Any, classes: tuple[str, ...],

@@ -55,6 +55,10 @@ class FilterSelectionParams(StageParams):
     """OneRAttributeEval seed (Weka -S)."""
     mi_neighbors: int = Field(3, ge=1)
     """k of the mutual-information k-NN estimator."""
+    max_rows: int | None = Field(None, ge=100)
+    """Compute the statistics on a seeded random subsample of at most this many of the ``rows``
+    (large-data mode: the OneR cross-validation and the k-NN mutual information grow faster than
+    linearly). None = every row. The result's ``n_rows`` (shown in the report) is the number used."""
 
     @field_validator("methods")
     @classmethod
@@ -126,6 +130,9 @@ def filter_selection(ctx, params: FilterSelectionParams) -> FilterResult:
     splits = ctx.splits
     rows = {"pool": splits.pool, "train": splits.train, "all": np.arange(ds.n_rows)}[params.rows]
     rows = np.asarray(rows)
+    if params.max_rows is not None and len(rows) > params.max_rows:
+        # Sorted, so the subsample keeps the table's row order (OneR's Weka-style CV shuffles by position).
+        rows = np.sort(ctx.rng("filter_selection", "rows").choice(rows, size=params.max_rows, replace=False))
     names = list(ds.features)
     X = ds.frame.loc[:, names].to_numpy(dtype=np.float64)[rows]
     classification = ds.task == "classification"

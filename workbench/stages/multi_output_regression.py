@@ -20,7 +20,7 @@ from pydantic import Field, field_validator
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation.cross_validation import fold_seed
-from workbench.evaluation.models import ModelSpec, build_model, model_label
+from workbench.evaluation.models import ModelSpec, build_model, coerce_models, model_label
 from workbench.stats import adjust_pvalues, corrected_ttest
 
 
@@ -55,9 +55,7 @@ class MultiOutputParams(StageParams):
     @field_validator("models", mode="before")
     @classmethod
     def _coerce(cls, v):
-        if isinstance(v, str | dict):
-            v = [v]
-        return tuple(ModelSpec.coerce(m) for m in v)
+        return coerce_models(v)
 
 
 @dataclass(frozen=True)

@@ -62,6 +62,7 @@ from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import ModelSpec, build_model, cross_validate, model_label
 from workbench.evaluation.cross_validation import discretise_codes, fold_seed
+from workbench.evaluation.models import coerce_models
 from workbench.stats import (
     adjust_pvalues,
     all_pairs,
@@ -258,9 +259,7 @@ class RegressionVsClassificationParams(StageParams):
     @field_validator("classifiers", mode="before")
     @classmethod
     def _coerce(cls, v):
-        if isinstance(v, str | dict | ModelSpec):
-            v = [v]
-        return tuple(ModelSpec.coerce(m) for m in v)
+        return coerce_models(v)
 
     @field_validator("calibration_levels")
     @classmethod

@@ -42,7 +42,16 @@ from sklearn.model_selection import RepeatedKFold, RepeatedStratifiedKFold, Stra
 from workbench.data.splits import Fold, Splits
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError, DataError
-from workbench.evaluation import FoldScores, ModelSpec, complete_folds, cross_validate, fit_predict_holdout, model_label
+from workbench.evaluation import (
+    CVRequest,
+    FoldScores,
+    ModelSpec,
+    complete_folds_many,
+    cross_validate_many,
+    fit_predict_holdout,
+    model_label,
+)
+from workbench.evaluation.models import coerce_models
 from workbench.stats import (
     HIGHER_IS_BETTER,
     WinTieLoss,
@@ -101,9 +110,7 @@ class SignificanceParams(StageParams):
     @field_validator("models", mode="before")
     @classmethod
     def _coerce_models(cls, value: Any) -> Any:
-        if isinstance(value, str | dict | ModelSpec):
-            value = [value]
-        return tuple(ModelSpec.coerce(v) for v in value)
+        return coerce_models(value)
 
 
 @dataclass(frozen=True)
@@ -303,8 +310,45 @@ def five_by_two_splits(ctx: Any) -> Splits:
     return Splits("5x2cv", tuple(folds), splits.n_rows, 2, 5, pool, grouped=splits.grouped)
 
 
+def _reuse_wrapper_scores(scores: dict[str, FoldScores], specs: dict[str, ModelSpec], partial: list[str],
+                          wrapper: Any, splits: Splits) -> list[str]:
+    """Complete partial candidates from the wrapper's scores where they are the same computation.
+
+    The wrapper scores its model on every shared fold for every feature subset; a partially
+    scored candidate (e.g. baselines' J48 on the first repetition) with the same ModelSpec (hence
+    label and per-fold seeds) and the same feature tuple is exactly that subset's FoldScores
+    (the wrapper scores through :func:`~workbench.evaluation.cross_validate`), so it is reused
+    instead of refitting the missing folds. Only subsets kept with their out-of-fold predictions
+    qualify (the all-feature subset always is).
+    """
+    if wrapper is None or not partial:
+        return []
+    wscores = getattr(wrapper, "scores", None)
+    wspec = getattr(wrapper, "spec", None)
+    if not isinstance(wscores, Mapping) or wspec is None:
+        return []
+    n = len(splits.folds)
+    reused = []
+    for label in partial:
+        fs = scores[label]
+        cand = wscores.get(tuple(fs.features))
+        if (cand is None or specs.get(label) != wspec or cand.spec != fs.spec or cand.oof is None
+                or tuple(cand.fold_ids) != tuple(range(n)) or cand.oof.shape != (fs.oof.shape if fs.oof is not None
+                                                                                 else None)):
+            continue
+        # Belt and braces: the folds both scored must agree exactly (same fits).
+        common = {i: k for k, i in enumerate(cand.fold_ids)}
+        same = all(np.array_equal(fs.metrics[m], cand.metrics[m][[common[i] for i in fs.fold_ids]])
+                   for m in fs.metrics if m in cand.metrics)
+        if same:
+            scores[label] = cand
+            reused.append(label)
+    return reused
+
+
 @stage("significance", version=2, params=SignificanceParams)
-def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None) -> SignificanceResult:
+def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None,
+                 wrapper_selection=None) -> SignificanceResult:
     """Corrected resampled t-tests (Holm), win/tie/loss, best group, McNemar and 5x2cv F over all candidates."""
     ds, splits = ctx.dataset, ctx.splits
     notes: list[str] = []
@@ -331,11 +375,11 @@ def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None
     if extra:
         n_fits = len(extra) * len(splits.folds)
         with ctx.progress.task("significance: cross-validating extra models", n_fits) as advance:
-            for s in extra:
-                label = model_label(s)
-                scores[label] = cross_validate(s, ds, splits, executor=ctx.executor, seed=ctx.seed,
-                                               on_done=advance)
-                specs[label], source[label] = s, "models"
+            many = cross_validate_many([CVRequest(s) for s in extra], ds, splits, executor=ctx.executor,
+                                       seed=ctx.seed, on_done=advance)
+        for s, fs in zip(extra, many, strict=True):
+            label = model_label(s)
+            scores[label], specs[label], source[label] = fs, s, "models"
         notes.append(f"Cross-validated {len(extra)} extra model(s) on the shared folds.")
     if len(scores) < 2:
         raise ConfigError(
@@ -343,12 +387,17 @@ def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None
             "(add the 'baselines' or 'tuning' stage, or list models under significance.models)"
         )
     partial = [label for label, fs in scores.items() if fs.fold_ids and len(fs.fold_ids) < len(splits.folds)]
+    reused = _reuse_wrapper_scores(scores, specs, partial, wrapper_selection, splits)
+    if reused:
+        notes.append(f"Reused the wrapper_selection stage's all-feature scores of {', '.join(reused)} on every "
+                     "shared fold (same model, features, folds and seeds: no refit).")
+        partial = [label for label in partial if label not in reused]
     if partial:
         n_fits = sum(len(splits.folds) - len(scores[label].fold_ids) for label in partial)
         with ctx.progress.task("significance: completing the shared folds", n_fits) as advance:
-            for label in partial:
-                scores[label] = complete_folds(scores[label], ds, splits, executor=ctx.executor, seed=ctx.seed,
-                                               on_done=advance)
+            done = complete_folds_many([scores[label] for label in partial], ds, splits, executor=ctx.executor,
+                                       seed=ctx.seed, on_done=advance)
+        scores.update(zip(partial, done, strict=True))
         notes.append(f"Extended {len(partial)} model(s) scored on part of the shared folds to all "
                      f"{len(splits.folds)} folds (the folds already scored were reused).")
     for label, fs in scores.items():
@@ -400,10 +449,10 @@ def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None
         t3 = time.perf_counter()
         s52 = five_by_two_splits(ctx)
         with ctx.progress.task("significance: 5x2cv", len(labels) * 10) as advance:
-            for lab in labels:
-                fs = cross_validate(specs[lab], ds, s52, executor=ctx.executor, seed=ctx.seed_for("five_by_two"),
-                                    features=scores[lab].features, on_done=advance)
-                five_scores[lab] = {m: np.asarray(v).reshape(5, 2) for m, v in fs.metrics.items()}
+            many = cross_validate_many([CVRequest(specs[lab], scores[lab].features) for lab in labels], ds, s52,
+                                       executor=ctx.executor, seed=ctx.seed_for("five_by_two"), on_done=advance)
+        for lab, fs in zip(labels, many, strict=True):
+            five_scores[lab] = {m: np.asarray(v).reshape(5, 2) for m, v in fs.metrics.items()}
         for metric in comparisons:
             per = {lab: five_scores[lab][metric] for lab in labels}
             five[metric] = all_pairs(per, five_by_two_f_test, params.alpha, params.correction,

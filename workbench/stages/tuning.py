@@ -19,7 +19,11 @@ Reproducibility: trials run one at a time (``n_jobs=1``), the sampler is seeded 
 ``ctx.seed_for("tuning", family, n_done)`` where ``n_done`` is the number of trials already in
 the storage — an uninterrupted search with the same seed gives identical trials, and a resumed
 one is deterministic given where it stopped (a fresh sampler with the *same* seed would repeat
-the first random start-up points). Inner folds are not parallelised: one fold of a tree on
+the first random start-up points). With ``parallel_trials: true`` the trials of a family run on
+the executor's workers instead (one ``study.optimize`` per worker against the shared RDB storage,
+``n_trials`` split between them; each worker's TPE sampler is seeded from
+``ctx.seed_for("tuning", family, n_done, "worker", w)``): faster on a Dask cluster, but *not*
+bit-reproducible, since the history each worker's sampler sees depends on timing. Inner folds are not parallelised: one fold of a tree on
 ~10k rows takes milliseconds, less than the cost of shipping it to a worker.
 """
 
@@ -38,7 +42,14 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from workbench.engine.fingerprint import hash_json
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
-from workbench.evaluation import FoldScores, ModelSpec, build_model, cross_validate
+from workbench.evaluation import (
+    CVRequest,
+    FoldScores,
+    ModelSpec,
+    build_model,
+    cross_validate,
+    cross_validate_many,
+)
 from workbench.evaluation.cross_validation import discretise_codes
 from workbench.evaluation.models import ZOO
 from workbench.stats import HIGHER_IS_BETTER, classification_scores, corrected_ttest, regression_scores
@@ -218,6 +229,15 @@ class TuningParams(StageParams):
         Level of the best-vs-default test of the sweep.
     evaluate_best
         Score each family's best configuration on the shared folds.
+    parallel_trials
+        Run each family's trials on the executor's workers (a Dask cluster, or joblib's local
+        processes), all against the study's shared Optuna RDB storage: one ``study.optimize`` per
+        worker with ``n_trials`` split between them. Faster on a cluster, but **not
+        bit-reproducible**: which trial sees which history depends on timing, so two runs with the
+        same seed can propose different configurations (the shared-fold scoring of the best one
+        stays deterministic given the best parameters). Off by default; use a server database
+        (PostgreSQL/MySQL, ``optuna.storage``) rather than SQLite when the workers are on other
+        machines.
     """
 
     sweep: SweepParams | None = SweepParams()
@@ -229,6 +249,7 @@ class TuningParams(StageParams):
     features: tuple[str, ...] | None = None
     alpha: float = Field(0.05, gt=0, lt=1)
     evaluate_best: bool = True
+    parallel_trials: bool = False
 
     @field_validator("objective")
     @classmethod
@@ -392,11 +413,17 @@ def _run_sweep(ctx, sweep: SweepParams, features, metric: str, alpha: float) -> 
     scores: dict[str, FoldScores] = {}
     rows = []
     labels = []
+    sweep_specs = []
     for v in sweep.values:
         params = {**base, sweep.parameter: v}
         label = f"{sweep.model.label} [{sweep.parameter}={v}]" if sweep.model.label else None
-        spec = ModelSpec(name=sweep.model.name, label=label, params=params)
-        fs = _cv(ctx, spec, features, f"{sweep.parameter}={v}")
+        sweep_specs.append(ModelSpec(name=sweep.model.name, label=label, params=params))
+    # Every value's fold fits in one executor map (one map per value leaves workers idle at each tail).
+    n_fits = len(sweep_specs) * len(ctx.splits.folds)
+    with ctx.progress.task(f"tuning: sweep {sweep.parameter} ({len(sweep_specs)} values)", total=n_fits) as advance:
+        many = cross_validate_many([CVRequest(spec, features) for spec in sweep_specs], ds, ctx.splits,
+                                   executor=ctx.executor, seed=ctx.seed, on_done=advance)
+    for v, fs in zip(sweep.values, many, strict=True):
         scores[fs.label] = fs
         labels.append(fs.label)
         row = {"value": v, "label": fs.label}
@@ -564,8 +591,47 @@ def _space_dict(space: dict[str, Distribution]) -> dict[str, dict[str, Any]]:
     return {k: v.model_dump(exclude_none=True) for k, v in space.items()}
 
 
+@dataclass(frozen=True)
+class _TrialsJob:
+    """One worker's share of a parallel search (see ``TuningParams.parallel_trials``)."""
+
+    storage: str
+    study_name: str
+    objective: Any
+    n_trials: int
+    seed: int
+    pruning: bool
+    deadline: float | None
+    """Wall-clock (``time.time()``) deadline, or None."""
+
+
+def _optimize_on_worker(job: _TrialsJob) -> str:
+    """Run ``job.n_trials`` finished (complete or pruned) trials against the shared storage."""
+    import optuna
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0) if job.pruning \
+        else optuna.pruners.NopPruner()
+    study = optuna.load_study(storage=job.storage, study_name=job.study_name,
+                              sampler=optuna.samplers.TPESampler(seed=job.seed), pruner=pruner)
+    finished = attempts = 0
+    mine: list = []
+    while finished < job.n_trials and attempts < 2 * job.n_trials:
+        left = None if job.deadline is None else job.deadline - time.time()
+        if left is not None and left <= 0:
+            return "timeout"
+        # The callback sees this worker's own trial (the study's last trial may be another worker's).
+        study.optimize(job.objective, n_trials=1, timeout=left, catch=(ValueError,), n_jobs=1, gc_after_trial=False,
+                       show_progress_bar=False, callbacks=[lambda _s, t: mine.append(t.state)])
+        attempts += 1
+        if mine and mine[-1] in (TrialState.COMPLETE, TrialState.PRUNED):
+            finished += 1
+    return "n_trials"
+
+
 def run_search(ctx, family_name: str, family: SearchFamily, features: tuple[str, ...], *, objective: str,
-               inner_folds: int, pruning: bool, evaluate_best: bool = True) -> FamilyResult:
+               inner_folds: int, pruning: bool, evaluate_best: bool = True, parallel: bool = False) -> FamilyResult:
     """Run (or resume) one family's Optuna search and score its best configuration on the shared folds."""
     import optuna
     from optuna.trial import TrialState
@@ -617,7 +683,19 @@ def run_search(ctx, family_name: str, family: SearchFamily, features: tuple[str,
     obj = _Objective(family, space, X, y_fit, y_true, labels, ds.class_edges, inner, seed, objective, pruning)
     t0 = time.perf_counter()
     stopped_by = "n_trials"
-    if remaining > 0:
+    n_workers = max(1, int(getattr(ctx.executor, "n_workers", 1)))
+    if remaining > 0 and parallel and n_workers > 1 and remaining > 1:
+        quotas = [len(q) for q in np.array_split(np.arange(remaining), min(n_workers, remaining))]
+        wall_deadline = None if family.timeout_s is None else time.time() + family.timeout_s
+        jobs = [_TrialsJob(storage, study_name, obj, q, ctx.seed_for("tuning", family_name, n_before, "worker", w),
+                           pruning, wall_deadline)
+                for w, q in enumerate(quotas)]
+        with ctx.progress.task(f"tuning: optuna {family_name} on {len(jobs)} workers", total=len(jobs)) as advance:
+            outs = ctx.executor.map(_optimize_on_worker, jobs, on_done=advance)
+        if any(o == "timeout" for o in outs):
+            stopped_by = "timeout"
+        study = optuna.load_study(storage=storage, study_name=study_name, sampler=sampler, pruner=pruner)
+    elif remaining > 0:
         total = remaining
         with ctx.progress.task(f"tuning: optuna {family_name}", total=total) as advance:
             finished = 0
@@ -674,7 +752,7 @@ def tuning(ctx, params: TuningParams, *, wrapper_selection: Any | None = None) -
         sweep = _run_sweep(ctx, params.sweep, features, params.objective, params.alpha)
     families = {
         name: run_search(ctx, name, fam, features, objective=params.objective, inner_folds=params.inner_folds,
-                         pruning=params.pruning, evaluate_best=params.evaluate_best)
+                         pruning=params.pruning, evaluate_best=params.evaluate_best, parallel=params.parallel_trials)
         for name, fam in params.search.items()
     }
     return TuningResult(

@@ -1,0 +1,137 @@
+"""Benchmark: how each stage's time and the peak memory grow with the number of rows (1x, 10x, 100x).
+
+Run: ``.venv/bin/python tests/bench/bench_scaling.py [--sizes 1 10 100]``; writes
+``reports/bench/scaling.json`` and prints a table (rows, per-stage seconds, peak RSS).
+
+The single-wheel study on the built-in *simulated* testbed at three sizes: 10 runs (1x, ~13 k
+rows), 100 runs (10x) and 100 runs of 10x the length (100x, ~1.3 M rows). The stage settings are
+**identical across sizes** and reduced so the 100x run takes minutes, not hours: 5 x 1 CV on the
+dev/CV/test protocol; baselines ZeroR, OneR, J48, random forest and linear SVM, the last two fitted
+on at most 20 k / 5 k rows of each training fold (``max_train_rows``, super-linear learners);
+filter statistics on at most 100 k rows; exhaustive J48 wrapper; a 3-value leaf sweep and a
+5-trial Optuna search; significance with McNemar; decision; error analysis with the 4-class rerun.
+Each size runs in its own process (``python -m workbench -q run``) with a fresh ``WORKBENCH_HOME``
+(cold cache); per-stage seconds come from the run manifest, peak memory is the summed RSS of the
+process tree (workers included), sampled every 0.2 s. Load average recorded per size.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_end_to_end import _TreeSampler  # noqa: E402
+
+#: size multiplier -> (runs, scale)
+SIZES = {1: (10, 1.0), 10: (100, 1.0), 100: (100, 10.0)}
+STAGES = ("eda", "baselines", "filter_selection", "wrapper_selection", "tuning", "significance", "decision",
+          "error_analysis")
+
+
+def study(size: int) -> dict:
+    runs, scale = SIZES[size]
+    return {
+        "name": f"scaling_{size}x",
+        "description": "bench_scaling: reduced single-wheel study, identical settings at every size (simulated data)",
+        "seed": 0,
+        "data": {"source": "simulated_single_wheel", "runs": runs, "scale": scale},
+        "splits": {"protocol": "dev_cv_test", "fractions": [0.2, 0.6, 0.2], "n_splits": 5, "n_repeats": 1},
+        "executor": {"backend": "joblib", "n_jobs": -1},
+        "stages": {
+            "eda": {"max_fit_rows": 20000, "max_points_per_run": 500, "max_runs": 20},
+            "baselines": {"models": ["zero_r", "one_r", "j48", {"name": "random_forest", "max_train_rows": 20000},
+                                     {"name": "svm", "max_train_rows": 5000}]},
+            "filter_selection": {"max_rows": 100000},
+            "wrapper_selection": {"model": "j48"},
+            "tuning": {"sweep": {"model": "j48", "parameter": "min_samples_leaf", "values": [1, 5, 20]},
+                       "search": {"j48": {"model": "j48", "n_trials": 5}}, "inner_folds": 3},
+            "significance": {"metric": "accuracy", "mcnemar": True},
+            "decision": {},
+            "error_analysis": {},
+        },
+    }
+
+
+def run_size(size: int, tmp: Path) -> dict:
+    path = tmp / f"scaling_{size}x.yaml"
+    path.write_text(yaml.safe_dump(study(size), sort_keys=False))
+    home = tmp / f"home_{size}x"
+    env = {**os.environ, "WORKBENCH_HOME": str(home), "PYTHONPATH": str(ROOT), "CI": "1"}
+    load_before = os.getloadavg()
+    t0 = time.perf_counter()
+    proc = subprocess.Popen([sys.executable, "-m", "workbench", "-q", "run", str(path)], cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    with _TreeSampler(proc.pid) as sampler:
+        out, _ = proc.communicate()
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        print(out[-4000:], file=sys.stderr)
+    rec: dict = {"size": size, "runs": SIZES[size][0], "scale": SIZES[size][1], "returncode": proc.returncode,
+                 "wall_s": round(wall, 2), "peak_tree_rss_mb": round(sampler.peak_mb, 1),
+                 "load_before": [round(x, 2) for x in load_before],
+                 "load_sampled_mean": round(sum(sampler.load) / len(sampler.load), 2) if sampler.load else None,
+                 "load_sampled_max": round(max(sampler.load), 2) if sampler.load else None}
+    try:
+        m = json.loads((home / "runs" / f"scaling_{size}x" / "latest.json").read_text())
+        rec["rows"] = m["data"]["rows"]
+        rec["stages"] = {s["name"]: s["seconds"] for s in m["stages"]}
+        rec["total_s"] = m["total_seconds"]
+        rec["load_data_s"] = round(m["total_seconds"] - sum(rec["stages"].values()), 2)
+    except (OSError, ValueError, KeyError):
+        rec["rows"], rec["stages"] = None, {}
+    shutil.rmtree(home, ignore_errors=True)
+    return rec
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", nargs="*", type=int, default=[1, 10, 100], choices=sorted(SIZES))
+    ap.add_argument("--out", type=Path, default=ROOT / "reports" / "bench" / "scaling.json")
+    args = ap.parse_args(argv)
+    tmp = Path(tempfile.mkdtemp(prefix="wb_scaling_"))
+    rows = []
+    try:
+        for size in args.sizes:
+            print(f"{size}x: {SIZES[size][0]} runs x scale {SIZES[size][1]} ...", flush=True)
+            rows.append(run_size(size, tmp))
+            print(f"  {rows[-1].get('rows')} rows, {rows[-1]['wall_s']:.1f} s, "
+                  f"peak {rows[-1]['peak_tree_rss_mb']:.0f} MB; stages {rows[-1]['stages']}", flush=True)
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            args.out.write_text(json.dumps({"partial": True, "results": rows}, indent=2))  # survives an interrupt
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    report = {"data": "simulated single-wheel testbed", "settings": study(1)["stages"],
+              "splits": study(1)["splits"], "machine": platform.platform(), "cpus": os.cpu_count(),
+              "load_average_end": list(os.getloadavg()), "results": rows}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(report, indent=2))
+
+    short = {"filter_selection": "filter", "wrapper_selection": "wrapper", "significance": "signif",
+             "error_analysis": "errors", "baselines": "baseln", "decision": "decide"}
+    head = f"{'size':>5}{'rows':>10}{'load':>7}" + "".join(f"{short.get(s, s):>9}" for s in STAGES) + \
+        f"{'total':>9}{'RSS MB':>8}"
+    print("\n" + head)
+    for r in rows:
+        cells = "".join(f"{r['stages'].get(s, float('nan')):>9.1f}" for s in STAGES)
+        print(f"{str(r['size']) + 'x':>5}{r.get('rows') or 0:>10}{r.get('load_data_s') or 0:>7.1f}{cells}"
+              f"{r['wall_s']:>9.1f}{r['peak_tree_rss_mb']:>8.0f}")
+    print(f"('load' = data loading/simulation seconds; wall includes start-up.) load average "
+          f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cpus; wrote {args.out}")
+    return report
+
+
+if __name__ == "__main__":
+    main()
