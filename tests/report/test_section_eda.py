@@ -62,3 +62,28 @@ def test_correlation_and_timeseries(section):
     assert len(ts.figure.layout.updatemenus[0].buttons) == n_runs
     assert "Downsampled" in ts.caption
     assert sum(trace.visible for trace in ts.figure.data) == n_vars
+
+
+def test_time_series_view_is_capped_for_wide_tables(tmp_path):
+    import dataclasses
+
+    import numpy as np
+
+    from tests.conftest import make_toy_context, make_toy_dataset
+    from workbench.report.model import ReportContext
+    from workbench.report.sections.eda import MAX_RUNS, MAX_SERIES, info
+    from workbench.stages.eda import STAGE as EDA
+
+    ds = make_toy_dataset(n_per_class=40, n_runs=40)
+    frame = ds.frame.copy()
+    extra = [f"x{i}" for i in range(12)]
+    for i, name in enumerate(extra):
+        frame[name] = np.random.default_rng(i).normal(size=len(frame))
+    ds = dataclasses.replace(ds, frame=frame, features=ds.features + tuple(extra))
+    ctx = make_toy_context(ds, workdir=tmp_path)
+    res = EDA(ctx)
+    sec = info(res, ReportContext(ctx.config, ds, ctx.splits, {}))
+    fig = next(b for b in sec.blocks if getattr(b, "title", "") == "Time series per run")
+    assert len(fig.figure.data) == MAX_SERIES * MAX_RUNS
+    assert "slip" in {t.name for t in fig.figure.data}
+    assert "Shown: 8 of" in fig.caption

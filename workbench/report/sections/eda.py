@@ -76,14 +76,25 @@ def correlation_figure(result: EdaResult) -> go.Figure:
     return fig
 
 
+#: At most this many series (features, plus the continuous target) and runs in the time-series
+#: view: a table with a hundred window features and seventy runs would otherwise draw 7,000
+#: traces and make the page tens of MB. The caption says what was left out.
+MAX_SERIES = 8
+MAX_RUNS = 30
+
+
 def timeseries_figure(result: EdaResult, max_points: int) -> tuple[go.Figure, int]:
     """Features and slip against time, one run visible at a time (run dropdown).
 
     Returns the figure and the stride applied here on top of the stage's own (to ``max_points``
-    points per run in total over all traces).
+    points per run in total over all traces). Draws the first :data:`MAX_SERIES` series (the
+    continuous target always among them) of the first :data:`MAX_RUNS` runs.
     """
-    series = result.timeseries
+    series = result.timeseries[:MAX_RUNS]
     names = list(series[0].values)
+    if len(names) > MAX_SERIES:
+        keep = [n for n in names if n == result.continuous]
+        names = keep + [n for n in names if n not in keep][: MAX_SERIES - len(keep)]
     extra = max(1, int(np.ceil(max(len(s.t) for s in series) * len(names) / max_points)))
     fig = go.Figure()
     for i, s in enumerate(series):
@@ -136,13 +147,18 @@ def info(result: EdaResult, rc: ReportContext) -> Section:
     if result.timeseries:
         max_points = rc.config.report.max_points if rc.config is not None else 5000
         fig, extra = timeseries_figure(result, max_points)
-        strides = sorted({s.stride * extra for s in result.timeseries})
+        strides = sorted({s.stride * extra for s in result.timeseries[:MAX_RUNS]})
+        n_series = len(result.timeseries[0].values)
+        left_out = ""
+        if n_series > MAX_SERIES or len(result.timeseries) > MAX_RUNS:
+            left_out = (f" Shown: {min(n_series, MAX_SERIES)} of {n_series} series and "
+                        f"{min(len(result.timeseries), MAX_RUNS)} of {len(result.timeseries)} runs (page size).")
         blocks.append(Figure(
             "Time series per run", fig,
             caption=(f"Features and {result.continuous or 'no slip'} against {result.time_column}; choose the run in "
                      f"the dropdown. Downsampled: every {'/'.join(map(str, strides))}-th sample is drawn "
                      f"(at most {result.max_points_per_run} points per run kept by the stage); "
-                     f"{len(result.timeseries)} runs.")))
+                     f"{len(result.timeseries)} runs.{left_out}")))
     summary = f"{result.n_best_normal} of {len(result.best_family)} features best fitted by a normal distribution"
     if result.imbalanced:
         summary += "; classes imbalanced"
