@@ -353,7 +353,7 @@ def render_index_page(rows: Sequence[IndexRow], *, title: str = "Slip workbench 
         body_rows = "".join(
             f'<tr><td><a href="{esc(r.href)}">{esc(r.study)}</a></td>'
             f'<td class="verdict">{esc(r.verdict)}</td>'
-            f"<td>{'simulated' if r.simulated else 'user data'}</td><td>{esc(r.finished)}</td></tr>"
+            f"<td>{'simulated' if r.simulated else 'real / user data'}</td><td>{esc(r.finished)}</td></tr>"
             for r in rows
         )
         table = (

@@ -50,7 +50,9 @@ def info(result: DecisionResult, rc: ReportContext) -> Section:
         cv = pd.DataFrame([{"metric": k[: -len("_mean")], "cv_mean": v, "cv_std": result.cv_summary[k[:-5] + "_std"]}
                            for k, v in result.cv_summary.items() if k.endswith("_mean")])
         blocks.append(Table("Cross-validated metrics", cv))
-        summary = f"{result.chosen} (no test set)"
+        cv_acc = result.cv_summary.get("accuracy_mean")
+        summary = (f"{result.chosen}; CV accuracy {cv_acc:.3f} (no test set)" if cv_acc is not None
+                   else f"{result.chosen} (no test set)")
     for note in result.notes:
         blocks.append(Text(note))
     return Section("decision", "Decision", tuple(blocks), summary)

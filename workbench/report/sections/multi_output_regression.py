@@ -71,4 +71,8 @@ def info(result: MultiOutputResult, rc: ReportContext) -> Section:
                 blocks.append(Text(verdict, "verdict"))
     best = result.means.sort_values(f"{result.targets[0]}_mae").iloc[0]
     summary = f"best {result.targets[0]} MAE: {best['model']} {best[f'{result.targets[0]}_mae']:.2f} %"
+    ga = result.pairs[(result.pairs.model_a.isin(["BP", "GA-BP"])) & (result.pairs.model_b.isin(["BP", "GA-BP"]))] \
+        if len(result.pairs) else result.pairs
+    if len(ga):
+        summary += "; GA-BP vs BP " + ("significant" if ga["significant"].any() else "not significant")
     return Section("multi_output_regression", "Multi-output slip regression", tuple(blocks), summary)

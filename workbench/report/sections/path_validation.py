@@ -70,5 +70,5 @@ def info(result: PathValidationResult, rc: ReportContext) -> Section:
             blocks.append(Figure(f"Sol {sol} re-drive (simulated)", redrive_figure(result, sol)))
     for note in result.notes:
         blocks.append(Text(note))
-    return Section("path_validation", "Path-level validation", tuple(blocks),
-                   f"{len(result.mismatches)} published deviations inconsistent")
+    # No summary: the study's one-line verdict is the regression result (multi_output_regression).
+    return Section("path_validation", "Path-level validation", tuple(blocks))
