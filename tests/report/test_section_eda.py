@@ -87,3 +87,33 @@ def test_time_series_view_is_capped_for_wide_tables(tmp_path):
     assert len(fig.figure.data) == MAX_SERIES * MAX_RUNS
     assert "slip" in {t.name for t in fig.figure.data}
     assert "Shown: 8 of" in fig.caption
+
+
+def test_wide_tables_get_one_histogram_figure_with_a_feature_dropdown(tmp_path):
+    import dataclasses
+
+    import numpy as np
+
+    from tests.conftest import make_toy_context, make_toy_dataset
+    from workbench.report.model import Figure, ReportContext
+    from workbench.report.sections.eda import MAX_HISTOGRAM_FIGURES, info
+    from workbench.stages.eda import STAGE as EDA
+
+    ds = make_toy_dataset()
+    frame = ds.frame.copy()
+    extra = [f"x{i}" for i in range(MAX_HISTOGRAM_FIGURES)]
+    for i, name in enumerate(extra):
+        frame[name] = np.random.default_rng(i).normal(size=len(frame))
+    ds = dataclasses.replace(ds, frame=frame, features=ds.features + tuple(extra))
+    ctx = make_toy_context(ds, workdir=tmp_path)
+    res = EDA(ctx)
+    sec = info(res, ReportContext(ctx.config, ds, ctx.splits, {}))
+    figs = [b for b in sec.blocks if isinstance(b, Figure) and "istogram" in b.title]
+    assert [f.title for f in figs] == ["Histograms per feature"]
+    fig = figs[0].figure
+    assert len(fig.data) == len(ds.features) * 3
+    buttons = fig.layout.updatemenus[0].buttons
+    assert [b.label for b in buttons] == list(ds.features)
+    vis = buttons[1].args[0]["visible"]
+    assert vis[3:6] == [True] * 3 and sum(vis) == 3
+    np.testing.assert_array_equal(fig.data[3].y, res.histograms["f2"].by_class[0])

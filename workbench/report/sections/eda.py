@@ -44,6 +44,39 @@ def histogram_figure(result: EdaResult, feature: str) -> go.Figure:
     return fig
 
 
+#: Above this many features the histograms share one figure with a feature dropdown: a hundred
+#: separate plotly figures take seconds for a browser to lay out.
+MAX_HISTOGRAM_FIGURES = 12
+
+
+def histograms_dropdown_figure(result: EdaResult) -> go.Figure:
+    """Every feature's histogram in one figure, classes overlaid, the feature chosen in a dropdown."""
+    fig = go.Figure()
+    per = []
+    for i, feature in enumerate(result.features):
+        h = result.histograms[feature]
+        centers = (h.edges[:-1] + h.edges[1:]) / 2
+        widths = np.diff(h.edges)
+        if h.by_class is not None:
+            for k, c in enumerate(result.classes):
+                fig.add_bar(x=centers, y=h.by_class[k], width=widths, name=str(c), opacity=0.55, visible=i == 0,
+                            legendgroup=str(c), showlegend=True)
+            per.append(len(result.classes))
+        else:
+            fig.add_bar(x=centers, y=h.counts, width=widths, name="all rows", visible=i == 0)
+            per.append(1)
+    starts = np.concatenate([[0], np.cumsum(per)])
+    n = int(starts[-1])
+    buttons = []
+    for i, feature in enumerate(result.features):
+        vis = [False] * n
+        vis[starts[i]: starts[i + 1]] = [True] * per[i]
+        buttons.append({"label": feature, "method": "update", "args": [{"visible": vis}, {"xaxis.title.text": feature}]})
+    fig.update_layout(barmode="overlay", bargap=0, yaxis_title="rows", xaxis_title=result.features[0],
+                      updatemenus=[{"buttons": buttons, "direction": "down", "x": 0, "y": 1.15, "xanchor": "left"}])
+    return fig
+
+
 def summary_frame(result: EdaResult) -> pd.DataFrame:
     """Summary statistics per feature (the result's table with the feature as a column)."""
     return result.summary.reset_index()
@@ -125,10 +158,15 @@ def info(result: EdaResult, rc: ReportContext) -> Section:
                                      f"Majority/minority ratio {result.imbalance_ratio:.2f}, majority share "
                                      f"{result.majority_share:.1%}."))
         blocks.append(Table("Class balance", result.class_balance.copy(), caption="Counts and proportions."))
-    for feat in result.features:
-        blocks.append(Figure(f"Histogram of {feat}", histogram_figure(result, feat),
-                             caption=f"{len(result.histograms[feat].counts)} bins on edges common to all classes; "
-                                     "the toggle overlays the classes."))
+    if len(result.features) <= MAX_HISTOGRAM_FIGURES:
+        for feat in result.features:
+            blocks.append(Figure(f"Histogram of {feat}", histogram_figure(result, feat),
+                                 caption=f"{len(result.histograms[feat].counts)} bins on edges common to all classes; "
+                                         "the toggle overlays the classes."))
+    else:
+        blocks.append(Figure("Histograms per feature", histograms_dropdown_figure(result),
+                             caption=f"{len(result.features)} features: choose one in the dropdown; classes "
+                                     "overlaid, bins on edges common to all classes."))
     blocks.append(Table("Summary statistics", summary_frame(result),
                         caption="Skew: bias-corrected sample skewness; kurtosis: bias-corrected excess kurtosis."))
     blocks.append(Text(result.verdict, kind="verdict"))
