@@ -58,10 +58,18 @@ def test_correlation_and_timeseries(section):
     np.testing.assert_array_equal(np.asarray(heat.z), res.pearson.to_numpy())
     ts = _blocks(sec, Figure, "Time series")[0]
     n_runs, n_vars = len(res.timeseries), len(res.timeseries[0].values)
-    assert len(ts.figure.data) == n_runs * n_vars
-    assert len(ts.figure.layout.updatemenus[0].buttons) == n_runs
+    assert len(ts.figure.data) == n_vars
+    buttons = ts.figure.layout.updatemenus[0].buttons
+    assert len(buttons) == n_runs
     assert "Downsampled" in ts.caption
-    assert sum(trace.visible for trace in ts.figure.data) == n_vars
+    # the button of run k carries run k's samples for every series
+    k = n_runs - 1
+    run = res.timeseries[k]
+    x = np.asarray(buttons[k].args[0]["x"][0])
+    pos = np.searchsorted(run.t, x)
+    np.testing.assert_array_equal(run.t[pos], x)
+    for j, trace in enumerate(ts.figure.data):
+        np.testing.assert_array_equal(np.asarray(buttons[k].args[0]["y"][j]), run.values[trace.name][pos])
 
 
 def test_time_series_view_is_capped_for_wide_tables(tmp_path):
@@ -84,7 +92,7 @@ def test_time_series_view_is_capped_for_wide_tables(tmp_path):
     res = EDA(ctx)
     sec = info(res, ReportContext(ctx.config, ds, ctx.splits, {}))
     fig = next(b for b in sec.blocks if getattr(b, "title", "") == "Time series per run")
-    assert len(fig.figure.data) == MAX_SERIES * MAX_RUNS
+    assert len(fig.figure.data) == MAX_SERIES and len(fig.figure.layout.updatemenus[0].buttons) == MAX_RUNS
     assert "slip" in {t.name for t in fig.figure.data}
     assert "Shown: 8 of" in fig.caption
 
@@ -111,9 +119,9 @@ def test_wide_tables_get_one_histogram_figure_with_a_feature_dropdown(tmp_path):
     figs = [b for b in sec.blocks if isinstance(b, Figure) and "istogram" in b.title]
     assert [f.title for f in figs] == ["Histograms per feature"]
     fig = figs[0].figure
-    assert len(fig.data) == len(ds.features) * 3
+    assert len(fig.data) == 3  # one trace per class
     buttons = fig.layout.updatemenus[0].buttons
     assert [b.label for b in buttons] == list(ds.features)
-    vis = buttons[1].args[0]["visible"]
-    assert vis[3:6] == [True] * 3 and sum(vis) == 3
-    np.testing.assert_array_equal(fig.data[3].y, res.histograms["f2"].by_class[0])
+    for k in range(3):
+        np.testing.assert_array_equal(buttons[1].args[0]["y"][k], res.histograms["f2"].by_class[k])
+    np.testing.assert_array_equal(fig.data[0].y, res.histograms[ds.features[0]].by_class[0])

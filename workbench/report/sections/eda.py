@@ -50,28 +50,29 @@ MAX_HISTOGRAM_FIGURES = 12
 
 
 def histograms_dropdown_figure(result: EdaResult) -> go.Figure:
-    """Every feature's histogram in one figure, classes overlaid, the feature chosen in a dropdown."""
-    fig = go.Figure()
-    per = []
-    for i, feature in enumerate(result.features):
+    """Every feature's histogram in one figure, classes overlaid, the feature chosen in a dropdown.
+
+    One trace per class; each dropdown button restyles those traces with its feature's bins
+    (plotly lays out a handful of traces fast; hundreds of hidden ones take seconds).
+    """
+    groups = list(result.classes) if result.histograms[result.features[0]].by_class is not None else ["all rows"]
+
+    def columns(feature):
         h = result.histograms[feature]
         centers = (h.edges[:-1] + h.edges[1:]) / 2
-        widths = np.diff(h.edges)
-        if h.by_class is not None:
-            for k, c in enumerate(result.classes):
-                fig.add_bar(x=centers, y=h.by_class[k], width=widths, name=str(c), opacity=0.55, visible=i == 0,
-                            legendgroup=str(c), showlegend=True)
-            per.append(len(result.classes))
-        else:
-            fig.add_bar(x=centers, y=h.counts, width=widths, name="all rows", visible=i == 0)
-            per.append(1)
-    starts = np.concatenate([[0], np.cumsum(per)])
-    n = int(starts[-1])
+        ys = list(h.by_class) if h.by_class is not None else [h.counts]
+        return centers, np.diff(h.edges), ys
+
+    fig = go.Figure()
+    centers, widths, ys = columns(result.features[0])
+    for g, y in zip(groups, ys, strict=True):
+        fig.add_bar(x=centers, y=y, width=widths, name=str(g), opacity=0.55 if len(groups) > 1 else 1.0)
     buttons = []
-    for i, feature in enumerate(result.features):
-        vis = [False] * n
-        vis[starts[i]: starts[i + 1]] = [True] * per[i]
-        buttons.append({"label": feature, "method": "update", "args": [{"visible": vis}, {"xaxis.title.text": feature}]})
+    for feature in result.features:
+        centers, widths, ys = columns(feature)
+        buttons.append({"label": feature, "method": "update",
+                        "args": [{"x": [centers] * len(ys), "y": ys, "width": [widths] * len(ys)},
+                                 {"xaxis.title.text": feature}]})
     fig.update_layout(barmode="overlay", bargap=0, yaxis_title="rows", xaxis_title=result.features[0],
                       updatemenus=[{"buttons": buttons, "direction": "down", "x": 0, "y": 1.15, "xanchor": "left"}])
     return fig
@@ -129,16 +130,17 @@ def timeseries_figure(result: EdaResult, max_points: int) -> tuple[go.Figure, in
         keep = [n for n in names if n == result.continuous]
         names = keep + [n for n in names if n not in keep][: MAX_SERIES - len(keep)]
     extra = max(1, int(np.ceil(max(len(s.t) for s in series) * len(names) / max_points)))
+    # One trace per series; the run dropdown restyles them with that run's samples (a few traces
+    # render fast, runs x series hidden traces do not).
     fig = go.Figure()
-    for i, s in enumerate(series):
-        for name in names:
-            axis = "y2" if name == result.continuous else "y"
-            fig.add_scatter(x=s.t[::extra], y=s.values[name][::extra], mode="lines", name=f"{name}",
-                            legendgroup=name, visible=i == 0, yaxis=axis)
-    n = len(names)
+    first = series[0]
+    for name in names:
+        axis = "y2" if name == result.continuous else "y"
+        fig.add_scatter(x=first.t[::extra], y=first.values[name][::extra], mode="lines", name=f"{name}", yaxis=axis)
     buttons = [{"label": f"run {s.run}", "method": "update",
-                "args": [{"visible": [j // n == i for j in range(n * len(series))]}, {"title": f"run {s.run}"}]}
-               for i, s in enumerate(series)]
+                "args": [{"x": [s.t[::extra]] * len(names), "y": [s.values[n][::extra] for n in names]},
+                         {"title": f"run {s.run}"}]}
+               for s in series]
     layout = {"xaxis_title": result.time_column, "yaxis_title": "feature value",
               "updatemenus": [{"buttons": buttons, "direction": "down", "x": 0, "y": 1.15, "xanchor": "left"}]}
     if result.continuous in names:
