@@ -100,8 +100,9 @@ def test_figure_json_cannot_end_its_script_element(hostile_page):
     tags = parse(hostile_page)
     figure_script = tags.scripts[-1]
     assert "Plotly.newPlot" in figure_script
-    # the whole figure call sits in one script element: nothing leaked into the document
-    assert figure_script.rstrip().endswith("};")
+    # the whole figure call sits in one script element (queued for report.js): nothing leaked
+    assert figure_script.lstrip().startswith("(window.WB_PLOTS = window.WB_PLOTS || []).push(")
+    assert figure_script.rstrip().endswith("}]);")
     assert "</" not in figure_script and "<!--" not in figure_script
 
 
@@ -240,3 +241,11 @@ def test_a_block_that_cannot_render_is_a_visible_error_not_a_crash():
     markup = page.render_page([section], title="t", study="s", simulated=False)
     assert "Block &#x27;broken&#x27; could not be shown" in markup
     assert "unknown block type str" in markup and "still here" in markup
+
+
+def test_figures_are_queued_for_progressive_drawing():
+    markup = page.render_figure(Figure("f", go.Figure(go.Bar(y=[1, 2]))), "fig-q", "f")
+    script = parse(markup).scripts[0]
+    assert script.lstrip().startswith('(window.WB_PLOTS = window.WB_PLOTS || []).push(["fig-q", function () {')
+    assert "Plotly.newPlot" in script and script.index("function ()") < script.index("Plotly.newPlot")
+    assert page.defer_plot("<div>no script</div>", "x") == "<div>no script</div>"

@@ -18,6 +18,8 @@ Escaping rules (section code passes plain text; this module is the only place HT
 
 from __future__ import annotations
 
+import json
+
 import hashlib
 import html
 import logging
@@ -231,8 +233,26 @@ def render_figure(block: Figure, fig_id: str, filename: str) -> str:
     caption = f'<p class="wb-caption">{esc(block.caption)}</p>' if block.caption else ""
     return (
         f'<div class="wb-block wb-figure"><h3>{esc(block.title)}</h3>'
-        f'<div class="wb-tools">{buttons}</div><div class="wb-plot">{guard_script(div)}</div>{caption}</div>'
+        f'<div class="wb-tools">{buttons}</div><div class="wb-plot">{defer_plot(guard_script(div), fig_id)}</div>'
+        f"{caption}</div>"
     )
+
+
+def defer_plot(markup: str, fig_id: str) -> str:
+    """Queue the figure's ``Plotly.newPlot`` instead of running it while the page is parsed.
+
+    ``report.js`` draws the figures in view at once and the rest one at a time after the page
+    has loaded (and any figure as soon as it scrolls into view): a page with dozens of figures
+    becomes usable in well under the time it takes to lay all of them out. The figure's own script
+    body is kept unchanged inside a function.
+    """
+    start = _SCRIPT_OPEN.search(markup)
+    end = markup.lower().rfind("</script")
+    if start is None or end < start.end():
+        return markup
+    body = markup[start.end() : end]
+    queued = f"(window.WB_PLOTS = window.WB_PLOTS || []).push([{json.dumps(fig_id)}, function () {{{body}}}]);"
+    return markup[: start.end()] + queued + markup[end:]
 
 
 _TEXT_KINDS = {"note", "warning", "verdict", "error"}

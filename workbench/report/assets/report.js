@@ -70,7 +70,47 @@
     links.forEach(function (a) { a.classList.toggle("active", a.getAttribute("href") === "#" + id); });
   }
 
+  /* ---- figures: draw those in view now, the rest one by one after load or when scrolled to ---- */
+  var drawn = {};
+  function draw(id) {
+    if (drawn[id] || !window.WB_PLOTS || !window.Plotly) return;
+    var entry = window.WB_PLOTS.filter(function (e) { return e[0] === id; })[0];
+    if (!entry) return;
+    drawn[id] = true;
+    entry[1]();
+  }
+  window.wbDrawFigure = draw; // export buttons and tests draw a figure on demand
+  function queued() { return (window.WB_PLOTS || []).map(function (e) { return e[0]; }); }
+  function drawNear() {
+    // the figures in (or just below) the first screen, before the page counts as loaded
+    queued().filter(function (id) {
+      var el = document.getElementById(id);
+      if (!el) return false;
+      var r = el.getBoundingClientRect();
+      return r.top < window.innerHeight * 1.5 && r.bottom > -window.innerHeight * 0.5;
+    }).forEach(draw);
+  }
+  function drawPlots() {
+    var queue = queued();
+    drawNear();
+    if ("IntersectionObserver" in window) {
+      var io = new IntersectionObserver(function (entries) {
+        entries.forEach(function (e) { if (e.isIntersecting) { draw(e.target.id); io.unobserve(e.target); } });
+      }, { rootMargin: "400px 0px" });
+      queue.forEach(function (id) { var el = document.getElementById(id); if (el && !drawn[id]) io.observe(el); });
+    }
+    var rest = queue.filter(function (id) { return !drawn[id]; });
+    (function next() {
+      while (rest.length && drawn[rest[0]]) rest.shift();
+      if (!rest.length) return;
+      draw(rest.shift());
+      setTimeout(next, 15);
+    })();
+  }
+  window.addEventListener("load", function () { setTimeout(drawPlots, 0); });
+
   document.addEventListener("DOMContentLoaded", function () {
+    drawNear();
     document.querySelectorAll("table.wb-sortable").forEach(function (table) {
       if (!table.tHead) return;
       Array.prototype.forEach.call(table.tHead.rows[0].cells, function (th, col) {
@@ -89,6 +129,7 @@
     document.querySelectorAll("button.wb-img").forEach(function (btn) {
       btn.addEventListener("click", function () {
         var gd = document.getElementById(btn.getAttribute("data-figure"));
+        draw(btn.getAttribute("data-figure"));
         if (gd && window.Plotly) {
           window.Plotly.downloadImage(gd, { format: btn.getAttribute("data-format"),
                                             filename: btn.getAttribute("data-filename") });
