@@ -72,7 +72,8 @@ def cmd_report(args) -> int:
 
 
 def cmd_run_all(args) -> int:
-    from workbench.report.build import run_all
+    from workbench.config import load_study
+    from workbench.report.build import StudiesFailed, run_all
 
     studies = list(args.studies) or sorted(Path(args.pipelines).glob("*.yaml"))
     if not studies:
@@ -80,17 +81,22 @@ def cmd_run_all(args) -> int:
 
         raise ConfigError(f"no study files given and none found in {args.pipelines}/")
     progress = _progress(args)
+    failure = None
     try:
         index = run_all(studies, Path(args.out), progress=progress, quiet=args.quiet)
+    except StudiesFailed as exc:
+        failure, index = exc, None
     finally:
         progress.close()
-    from workbench.config import load_study
-
     for study in studies:
         config = load_study(study)
+        if failure is not None and config.name in failure.failed:
+            continue
         path = export_study_model(config, Path(args.out) / config.name / "model.wbm")
         if path is not None:
             _say(args, f"model of '{config.name}' written: {path}")
+    if failure is not None:
+        raise failure
     _say(args, f"index written: {index}")
     return 0
 

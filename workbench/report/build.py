@@ -16,13 +16,14 @@ from __future__ import annotations
 import json
 import logging
 import os
+import sys
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from workbench.errors import UserError
+from workbench.errors import DataError, UserError
 from workbench.report import html as page
 from workbench.report.model import ReportContext, Section, Text
 from workbench.report.sections import find_section
@@ -387,8 +388,10 @@ def run_all(
 ) -> Path:
     """Run every study (cached stages reused), render its report, then the index; return the index path.
 
-    Stops at the first study that fails (its error names the study file); reports of the studies
-    before it are already written.
+    A study whose *data* cannot be used (e.g. the real-data folder is absent on this machine)
+    does not stop the others: its error is printed, the remaining studies run, the index lists
+    the ones that succeeded, and a :class:`UserError` naming the failed studies is raised at the
+    end. A malformed study file stops everything at once (it is a mistake in the repository).
     """
     from workbench.config import load_study
     from workbench.engine.runner import run_study
@@ -396,6 +399,7 @@ def run_all(
     out_root = Path(out_root)
     entries: list[IndexEntry] = []
     seen: dict[str, str] = {}
+    failed: list[tuple[str, str]] = []
     for study_path in study_paths:
         config = load_study(study_path, registry)
         if config.name in seen:
@@ -405,7 +409,12 @@ def run_all(
             )
         seen[config.name] = str(study_path)
         study_folder(out_root, config.name)
-        outcome = run_study(config, registry=registry, workdir=workdir, progress=progress)
+        try:
+            outcome = run_study(config, registry=registry, workdir=workdir, progress=progress)
+        except DataError as exc:
+            failed.append((config.name, str(exc)))
+            print(f"error: {exc} (study '{config.name}' skipped)", file=sys.stderr)
+            continue
         report = build_study_report(config, out_root, workdir, sections=sections, update_index=False)
         entries.append(report.entry)
         if not quiet:
@@ -415,4 +424,19 @@ def run_all(
     index = render_index(entries, out_root)
     if not quiet:
         print(f"index written: {index}")
+    if failed:
+        names = ", ".join(name for name, _ in failed)
+        raise StudiesFailed(
+            f"{len(failed)} of {len(seen)} studies could not run ({names}); their errors are printed above. "
+            f"The other reports and {index} were written",
+            failed=tuple(name for name, _ in failed),
+        )
     return index
+
+
+class StudiesFailed(UserError):
+    """Some studies of a ``run_all`` could not run; the others were rendered."""
+
+    def __init__(self, message: str, *, failed: tuple[str, ...]):
+        super().__init__(message)
+        self.failed = failed

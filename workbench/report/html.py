@@ -18,10 +18,9 @@ Escaping rules (section code passes plain text; this module is the only place HT
 
 from __future__ import annotations
 
-import json
-
 import hashlib
 import html
+import json
 import logging
 import math
 import numbers
