@@ -330,6 +330,15 @@ def _closest(word: str, options: list[str]) -> str | None:
     return found[0] if found else None
 
 
+def did_you_mean(word: str, options) -> str:
+    """``"; did you mean 'x'?"`` for the closest of ``options`` (difflib's default cutoff), or ``""``.
+
+    The one suffix every "unknown name" message of the workbench uses.
+    """
+    found = difflib.get_close_matches(str(word), [str(o) for o in options], n=1)
+    return f"; did you mean {found[0]!r}?" if found else ""
+
+
 def _unwrap(annotation: Any) -> list[Any]:
     """The model classes an annotation can hold (through Optional, unions, Annotated, containers)."""
     origin = typing.get_origin(annotation)

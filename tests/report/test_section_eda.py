@@ -72,25 +72,30 @@ def test_correlation_and_timeseries(section):
         np.testing.assert_array_equal(np.asarray(buttons[k].args[0]["y"][j]), run.values[trace.name][pos])
 
 
-def test_time_series_view_is_capped_for_wide_tables(tmp_path):
+def _wide_eda(tmp_path, n_extra, n_runs=6):
+    """EDA result and section on the toy table widened by ``n_extra`` noise features."""
     import dataclasses
-
-    import numpy as np
 
     from tests.conftest import make_toy_context, make_toy_dataset
     from workbench.report.model import ReportContext
-    from workbench.report.sections.eda import MAX_RUNS, MAX_SERIES, info
+    from workbench.report.sections.eda import info
     from workbench.stages.eda import STAGE as EDA
 
-    ds = make_toy_dataset(n_per_class=40, n_runs=40)
+    ds = make_toy_dataset(n_per_class=40, n_runs=n_runs)
     frame = ds.frame.copy()
-    extra = [f"x{i}" for i in range(12)]
+    extra = [f"x{i}" for i in range(n_extra)]
     for i, name in enumerate(extra):
         frame[name] = np.random.default_rng(i).normal(size=len(frame))
     ds = dataclasses.replace(ds, frame=frame, features=ds.features + tuple(extra))
     ctx = make_toy_context(ds, workdir=tmp_path)
     res = EDA(ctx)
-    sec = info(res, ReportContext(ctx.config, ds, ctx.splits, {}))
+    return ds, res, info(res, ReportContext(ctx.config, ds, ctx.splits, {}))
+
+
+def test_time_series_view_is_capped_for_wide_tables(tmp_path):
+    from workbench.report.sections.eda import MAX_RUNS, MAX_SERIES
+
+    ds, res, sec = _wide_eda(tmp_path, 12, n_runs=40)
     fig = next(b for b in sec.blocks if getattr(b, "title", "") == "Time series per run")
     assert len(fig.figure.data) == MAX_SERIES and len(fig.figure.layout.updatemenus[0].buttons) == MAX_RUNS
     assert "slip" in {t.name for t in fig.figure.data}
@@ -98,24 +103,10 @@ def test_time_series_view_is_capped_for_wide_tables(tmp_path):
 
 
 def test_wide_tables_get_one_histogram_figure_with_a_feature_dropdown(tmp_path):
-    import dataclasses
+    from workbench.report.model import Figure
+    from workbench.report.sections.eda import MAX_HISTOGRAM_FIGURES
 
-    import numpy as np
-
-    from tests.conftest import make_toy_context, make_toy_dataset
-    from workbench.report.model import Figure, ReportContext
-    from workbench.report.sections.eda import MAX_HISTOGRAM_FIGURES, info
-    from workbench.stages.eda import STAGE as EDA
-
-    ds = make_toy_dataset()
-    frame = ds.frame.copy()
-    extra = [f"x{i}" for i in range(MAX_HISTOGRAM_FIGURES)]
-    for i, name in enumerate(extra):
-        frame[name] = np.random.default_rng(i).normal(size=len(frame))
-    ds = dataclasses.replace(ds, frame=frame, features=ds.features + tuple(extra))
-    ctx = make_toy_context(ds, workdir=tmp_path)
-    res = EDA(ctx)
-    sec = info(res, ReportContext(ctx.config, ds, ctx.splits, {}))
+    ds, res, sec = _wide_eda(tmp_path, MAX_HISTOGRAM_FIGURES)
     figs = [b for b in sec.blocks if isinstance(b, Figure) and "istogram" in b.title]
     assert [f.title for f in figs] == ["Histograms per feature"]
     fig = figs[0].figure

@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from workbench.errors import ConfigError, DataError
+from workbench.estimators.discretised import class_codes
 
 
 @dataclass(frozen=True)
@@ -84,8 +85,7 @@ def slip_classes(slip: np.ndarray | pd.Series, edges: tuple[float, ...] = (30.0,
     s = np.asarray(slip, dtype=float)
     if np.isnan(s).any():
         raise DataError(f"slip has {int(np.isnan(s).sum())} NaN value(s); clean the data first", location="slip")
-    idx = np.searchsorted(np.asarray(edges, dtype=float), s, side="right")
-    return np.asarray(names, dtype=object)[idx]
+    return np.asarray(names, dtype=object)[class_codes(s, edges)]
 
 
 def embedded_mask(run: pd.DataFrame, rule: EmbeddingRule = EmbeddingRule()) -> np.ndarray:

@@ -32,6 +32,15 @@ def _check_edges(edges: Sequence[float], labels: Sequence) -> tuple[np.ndarray, 
     return edges_array, labels_array
 
 
+def class_codes(values, edges: Sequence[float]) -> np.ndarray:
+    """Class index of each continuous value: ``i`` when ``edges[i-1] <= v < edges[i]`` (int16).
+
+    The one implementation of the edge convention (``numpy.digitize``, ``right=False``); labels,
+    scoring and the discretised regressor all go through it.
+    """
+    return np.digitize(np.asarray(values, dtype=float), np.asarray(edges, dtype=float), right=False).astype(np.int16)
+
+
 def discretise(
     values, edges: Sequence[float] = (30, 60), labels: Sequence = ("low", "moderate", "high")
 ) -> np.ndarray:
@@ -54,7 +63,7 @@ def discretise(
     values = np.asarray(values, dtype=float)
     if np.isnan(values).any():
         raise ValueError("values must not contain NaN: a missing value has no class")
-    return labels_array[np.digitize(values, edges_array, right=False)]
+    return labels_array[class_codes(values, edges_array)]
 
 
 class DiscretisedRegressor(ClassifierMixin, BaseEstimator):

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from workbench.data.splits import Splits
+from workbench.estimators.discretised import class_codes
 from workbench.evaluation.models import ModelSpec, build_model, model_label, training_rows
 
 
@@ -120,9 +121,8 @@ def _codes(values: np.ndarray, labels: tuple[str, ...]) -> np.ndarray:
     return np.fromiter((lookup.get(v, -1) for v in values.tolist()), dtype=np.int16, count=len(values))
 
 
-def discretise_codes(values: np.ndarray, edges: tuple[float, ...]) -> np.ndarray:
-    """Class code of each continuous value: code i when edges[i-1] <= v < edges[i] (numpy.digitize)."""
-    return np.digitize(np.asarray(values, float), np.asarray(edges, float), right=False).astype(np.int16)
+#: Class code of each continuous value (the workbench's one edge convention).
+discretise_codes = class_codes
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ from sklearn.preprocessing import MinMaxScaler, StandardScaler
 from sklearn.svm import SVC, SVR
 from sklearn.tree import DecisionTreeClassifier, DecisionTreeRegressor
 
+from workbench.config import did_you_mean
 from workbench.errors import ConfigError
 
 
@@ -140,11 +141,9 @@ class ModelSpec(BaseModel):
     @classmethod
     def _known(cls, v: str) -> str:
         if v not in ZOO:
-            import difflib
 
-            hint = difflib.get_close_matches(v, list(ZOO), n=1)
             raise ValueError(
-                f"unknown model {v!r}" + (f"; did you mean {hint[0]!r}?" if hint else "") + f" Known: {', '.join(ZOO)}"
+                f"unknown model {v!r}" + did_you_mean(v, list(ZOO)) + f" Known: {', '.join(ZOO)}"
             )
         return v
 
@@ -201,12 +200,10 @@ def _set_final(est: BaseEstimator, params: dict[str, Any]) -> BaseEstimator:
     valid = target.get_params(deep=False)
     for key in params:
         if key not in valid:
-            import difflib
 
-            hint = difflib.get_close_matches(key, list(valid), n=1)
             raise ConfigError(
                 f"model parameter {key!r} is not a parameter of {type(target).__name__}"
-                + (f"; did you mean {hint[0]!r}?" if hint else "")
+                + did_you_mean(key, list(valid))
             )
     target.set_params(**params)
     return est

@@ -33,6 +33,7 @@ import numpy as np
 import pandas as pd
 from scipy.signal import savgol_filter
 
+from workbench.config import did_you_mean
 from workbench.errors import ConfigError
 from workbench.sim.terramechanics import ForceTable, Wheel, get_soil
 
@@ -73,14 +74,12 @@ class RoverOptions:
 
 def make_rover_options(**options) -> RoverOptions:
     """Build :class:`RoverOptions`, rejecting unknown keys with the closest valid name."""
-    import difflib
 
     valid = {f.name for f in fields(RoverOptions)}
     for key in options:
         if key not in valid:
-            hint = difflib.get_close_matches(key, sorted(valid), n=1)
             raise ConfigError(
-                f"unknown rover simulator option {key!r}" + (f"; did you mean {hint[0]!r}?" if hint else ""),
+                f"unknown rover simulator option {key!r}" + did_you_mean(key, sorted(valid)),
                 location="data.rover",
             )
     return RoverOptions(**options)

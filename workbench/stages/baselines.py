@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 from pydantic import Field, field_validator, model_validator
 
+from workbench.config import did_you_mean
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import (
@@ -97,9 +98,8 @@ class BaselinesParams(StageParams):
     def _known_metrics(cls, v: tuple[str, ...]) -> tuple[str, ...]:
         for m in v:
             if m not in HIGHER_IS_BETTER:
-                hint = difflib.get_close_matches(m, list(HIGHER_IS_BETTER), n=1)
                 raise ValueError(
-                    f"unknown metric {m!r}" + (f"; did you mean {hint[0]!r}?" if hint else "")
+                    f"unknown metric {m!r}" + did_you_mean(m, list(HIGHER_IS_BETTER))
                     + f" Known: {', '.join(HIGHER_IS_BETTER)}"
                 )
         return v

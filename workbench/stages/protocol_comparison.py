@@ -28,7 +28,6 @@ a priori -- nothing here is chosen on the test folds.
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -36,7 +35,7 @@ import numpy as np
 import pandas as pd
 from pydantic import Field, field_validator, model_validator
 
-from workbench.config import SplitConfig
+from workbench.config import SplitConfig, did_you_mean
 from workbench.data.splits import Splits, make_splits
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
@@ -155,10 +154,9 @@ def select_features(model: ComparedModel, available: tuple[str, ...]) -> tuple[s
     if model.features is not None:
         for f in model.features:
             if f not in available:
-                hint = difflib.get_close_matches(f, list(available), n=1)
                 raise ConfigError(
                     f"stages.protocol_comparison.models[{model.label!r}].features: unknown feature {f!r}"
-                    + (f"; did you mean {hint[0]!r}?" if hint else "")
+                    + did_you_mean(f, list(available))
                 )
         chosen = tuple(model.features)
     elif model.stats is not None:

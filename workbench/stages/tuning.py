@@ -39,6 +39,7 @@ import numpy as np
 import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from workbench.config import did_you_mean
 from workbench.engine.fingerprint import hash_json
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
@@ -185,8 +186,7 @@ class SearchFamily(_Strict):
     @classmethod
     def _zoo(cls, v: str) -> str:
         if v not in ZOO:
-            hint = difflib.get_close_matches(v, list(ZOO), n=1)
-            raise ValueError(f"unknown model {v!r}" + (f"; did you mean {hint[0]!r}?" if hint else "")
+            raise ValueError(f"unknown model {v!r}" + did_you_mean(v, list(ZOO))
                              + f" Known: {', '.join(ZOO)}")
         return v
 
@@ -255,8 +255,7 @@ class TuningParams(StageParams):
     @classmethod
     def _metric(cls, v: str) -> str:
         if v not in HIGHER_IS_BETTER:
-            hint = difflib.get_close_matches(v, list(HIGHER_IS_BETTER), n=1)
-            raise ValueError(f"unknown metric {v!r}" + (f"; did you mean {hint[0]!r}?" if hint else "")
+            raise ValueError(f"unknown metric {v!r}" + did_you_mean(v, list(HIGHER_IS_BETTER))
                              + f" Known: {', '.join(HIGHER_IS_BETTER)}")
         return v
 
@@ -361,10 +360,9 @@ def _final_params(spec: ModelSpec, n_features: int, n_classes: int) -> dict[str,
 
 def _check_param(name: str, valid: dict[str, Any], key: str, model: str) -> None:
     if name not in valid:
-        hint = difflib.get_close_matches(name, list(valid), n=1)
         raise ConfigError(
             f"{key}: {name!r} is not a parameter of model {model!r}"
-            + (f"; did you mean {hint[0]!r}?" if hint else "")
+            + did_you_mean(name, list(valid))
             + f" Valid: {', '.join(sorted(valid))}"
         )
 
