@@ -16,9 +16,10 @@ Per run:
 3. Excavation: above ``excavation_slip`` the grousers carry soil away and the wheel digs a pit at a
    rate proportional to the slipping rim speed; forward travel climbs out of it. The soil face in
    front resists by Rankine passive pressure (:func:`~workbench.sim.terramechanics.bulldozing_resistance`),
-   which lowers the net drawbar pull and raises the torque. When the net pull falls below what the
-   carriage drive can pull, the carriage stops, slip climbs to 100 %, the dig deepens until the
-   torque demand exceeds the motor limit and the wheel stalls (omega ~ 0): *embedding*.
+   which lowers the net drawbar pull in full and raises the torque by the part the grousers drag
+   over the face (``excavation_torque_arm``). When the net pull falls below what the carriage drive
+   can pull, the carriage stops, slip climbs to 100 %, the dig deepens until the torque demand
+   exceeds the motor limit and the wheel stalls (omega ~ 0): *embedding*.
 4. Vibrations at 1 kHz from the kinematics: ripples in the soil bin (terrain height), grouser
    passing (vertical/horizontal rim bumps at ``grouser_count * omega``, amplitude growing with slip
    as grousers shear rather than bite), the mount pitching with the wheel-centre height and with
@@ -85,9 +86,14 @@ class SimOptions:
     grouser_height: float = 0.0075
     soil: str | Soil = "jlu_mars2"
     load: float = 150.0  # N vertical load on the wheel (mean over runs)
-    # 55 N m: lower limits (tried 40-45) saturate the drive at high slip before the pit deepens, so
-    # the wheel creeps at ~93 % slip instead of embedding (the hard schedule must embed).
-    torque_limit: float = 55.0  # N m motor torque limit (mean over runs)
+    # Calibration (issue #3): 46 N m (was 55). With the full bulldozing moment on the motor
+    # (excavation_torque_arm 1.0) a limit below ~50 N m saturated the drive before the pit face had
+    # stopped the carriage, and the wheel crept at ~55-80 % slip instead of embedding. With the
+    # smaller arm below, the pit face stops the carriage first and the wheel keeps digging at 100 %
+    # slip until the torque demand reaches this limit (the hard schedule still embeds). A stall torque
+    # far above the high-slip running torque (~30 N m) made the few embedded rows -- logged as
+    # *low* slip -- outliers that dominated torque's correlation with the class and its skewness.
+    torque_limit: float = 46.0  # N m motor torque limit (mean over runs)
     carriage_pull: float = 10.0  # N max force the carriage drive can pull the wheel with (mean)
     carriage_mass: float = 40.0  # kg
     wheel_inertia: float = 0.5  # kg m^2 reflected through the gearbox
@@ -95,27 +101,44 @@ class SimOptions:
     excavation_slip: float = 0.6  # slip ratio above which the wheel excavates
     excavation_rate: float = 0.05  # m of dig per m of slipping rim travel at full excess slip
     refill_length: float = 0.1  # m of forward travel to climb out of the pit (e-folding)
-    excavation_torque_arm: float = 1.0  # fraction of r at which the soil face resists rotation
+    # Calibration (issue #3): 0.3 (was 1.0). Bulldozing (Bekker/Wong) is a resistance to *translation*:
+    # the passive pressure of the pit face acts on the wheel's front and opposes the drawbar pull in
+    # full; only the soil the grousers drag up and over the face loads the motor, a fraction of the
+    # face force at the rim.
+    excavation_torque_arm: float = 0.3  # fraction of r at which the soil face resists rotation
     stall_hold: float = 2.0  # s the operator lets a stalled wheel sit before stopping the run (calibrated)
     # vibration model
     ripple_amplitude: tuple[float, float] = (0.004, 0.012)  # m, uniform range per run
     ripple_wavelength: tuple[float, float] = (0.25, 0.5)  # m
-    ripple_compaction: float = 1.0  # fraction of the ripple-slope load W dh/dx the wheel must overcome
-    grouser_bump: tuple[float, float] = (0.05, 0.15)  # rim bump height / grouser height at s=0 and s=1
-    bump_modulation: float = 0.3  # lognormal sigma of the slowly varying grouser engagement
+    # Calibration (issue #3): 0.5 (was 1.0). The loose ripple crests are partly compacted and pushed
+    # aside rather than climbed, so the wheel carries about half the slope load W dh/dx.
+    ripple_compaction: float = 0.5  # fraction of the ripple-slope load W dh/dx the wheel must overcome
+    # Calibration (issue #3): (0.05, 0.2) (was (0.05, 0.15)) and modulation 0.2 (was 0.3). The bin is
+    # loosened and levelled before each run, so the soil the grousers meet varies less along the bin;
+    # a fully spinning wheel throws soil out of the grouser spaces and bumps a little harder.
+    grouser_bump: tuple[float, float] = (0.05, 0.2)  # rim bump height / grouser height at s=0 and s=1
+    bump_modulation: float = 0.2  # lognormal sigma of the slowly varying grouser engagement
     roughness_amplitude: float = 0.0005  # m rms of the broadband bin-surface roughness (along x)
     roughness_wavelength: float = 0.05  # m, shortest roughness wavelength (spatial low-pass)
-    grouser_push: float = 0.6  # horizontal / vertical rim-bump ratio (grouser push-off, quadrature)
+    # Calibration (issue #3): 0.3 (was 0.6). The carriage runs on rails and is stiff longitudinally: a
+    # grouser's push-off moves the mount less than its vertical bump (paper 001 ranks accel-x last).
+    grouser_push: float = 0.3  # horizontal / vertical rim-bump ratio (grouser push-off, quadrature)
     pitch_arm: float = 0.6  # m, wheel-mount arm: pitch = wheel-centre height / arm
-    mount_torsion: float = 2500.0  # N m / rad, mount compliance to motor reaction torque
+    # Calibration (issue #3): 5000 (was 2500), a stiffer mount: the torque-ripple pitching then no
+    # longer swamps the pitch rate from the wheel-centre motion (heavy-tailed gyro-y variance).
+    mount_torsion: float = 5000.0  # N m / rad, mount compliance to motor reaction torque
     torque_ripple: tuple[float, float] = (0.03, 0.08)  # torque ripple fraction at s=0 and s=1 (calibrated)
-    tow_vibration: float = 0.0  # m/s^2 rms longitudinal carriage-drive vibration (median over runs)
-    tow_vibration_sd: float = 0.5  # lognormal sigma of that level across runs
+    # Calibration (issue #3): 0.35 m/s^2, sigma 0.7 (was off). The cable/pulley tow shakes the carriage
+    # at a level that differs from run to run (paper 001 sec. II: pulley rates, loading).
+    tow_vibration: float = 0.35  # m/s^2 rms longitudinal carriage-drive vibration (median over runs)
+    tow_vibration_sd: float = 0.7  # lognormal sigma of that level across runs
     # sensors
     accel_noise: float = 0.1  # m/s^2 white noise per sample
     gyro_noise: float = 0.01  # rad/s per sample
     torque_full_scale: float = 100.0  # N m
-    torque_noise_fraction: float = 0.004  # of full scale
+    # Calibration (issue #3): 1 % of full scale (was 0.4 %): strain-gauge amplifier and motor-commutation
+    # noise of a 100 N m transducer sampled at 100 Hz; the instantaneous |T| feature sees it in full.
+    torque_noise_fraction: float = 0.01  # of full scale
     accel_bias: float = 0.05  # m/s^2 per-run bias sd
     gyro_bias: float = 0.003  # rad/s per-run bias sd
     wheel_counts_per_rev: int = 204_800  # motor encoder x gearbox
@@ -124,13 +147,17 @@ class SimOptions:
     still_speed: float = 0.005  # m/s: below this for both rim and carriage, slip is logged as 0
     sinkage_noise: float = 0.0005  # m
     # run-to-run variability
-    # Calibration: 0.1 (was 0.2): the carriage ballast is set per experiment, a +-20 % spread made the
-    # run-to-run torque level swamp its slip dependence (paper 001 ranks torque first).
-    load_sd: float = 0.1  # relative
+    # Calibration: 0.05 (was 0.2, then 0.1): the carriage ballast is set per experiment series, a wider
+    # spread made the run-to-run torque level swamp its slip dependence (paper 001 ranks torque first).
+    load_sd: float = 0.05  # relative
     soil_sd: float = 0.1  # lognormal sigma on kc, kphi, c, K
     phi_sd: float = 1.0  # degrees
     torque_limit_sd: float = 0.05  # relative
     p_hard: float = 0.3  # probability a run ends with an embedding attempt
+    # Operator's choice of dwell levels per slip band (low, moderate, high), see random_schedule.
+    # Calibration (issue #3): (0.6, 0.15, 0.25) (random_schedule's own default is (0.5, 0.2, 0.3)):
+    # the share of low-slip time that gives paper 001's class balance (ZeroR 45.5 %).
+    schedule_weights: tuple[float, float, float] = (0.6, 0.15, 0.25)
     # integration
     fs_sim: float = 1000.0  # Hz; decimated by fs_sim / 100
 
@@ -180,7 +207,8 @@ def draw_conditions(rng: np.random.Generator, opts: SimOptions, schedule: SlipSc
         ripple_amplitude=rng.uniform(*opts.ripple_amplitude),
         ripple_wavelength=rng.uniform(*opts.ripple_wavelength),
         ripple_phase=rng.uniform(0, 2 * np.pi),
-        schedule=schedule if schedule is not None else random_schedule(rng, opts.duration, p_hard=opts.p_hard),
+        schedule=schedule if schedule is not None else random_schedule(rng, opts.duration, p_hard=opts.p_hard,
+                                                                         class_weights=opts.schedule_weights),
         # Drawn last so the draws above (and hence load, soil and schedule) keep their streams.
         tow_vibration=opts.tow_vibration * float(rng.lognormal(0.0, opts.tow_vibration_sd)),
     )
