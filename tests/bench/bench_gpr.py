@@ -2,7 +2,10 @@
 
 Run: ``.venv/bin/python tests/bench/bench_gpr.py [--n-train 9000] [--restarts 0] [--threads 1]``.
 Prints a table and writes ``reports/bench/gpr.json``. Pass criteria (issue #6): fast-path MAE
-within 2 % of exact GPR's, and fast fit + predict at least 5x faster. Data: the built-in
+within 2 % of exact GPR's, and fast fit + predict at least 5x faster. Three models: ``fast`` (the
+default fast path: subsample start + block composite likelihood on all rows, then the exact
+posterior), ``subsample`` (hyperparameters from the subsample only; shown for comparison) and
+``exact``. ``--skip-exact`` runs the two fast models only (for trying block sizes). Data: the built-in
 *simulated* single-wheel testbed (default study data), features standardised on the training
 rows; both models use the same kernel (squared-exponential ARD + white noise), the same
 optimiser restarts and the same seed; only the rows the hyperparameters are fitted on differ.
@@ -12,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import time
 from pathlib import Path
@@ -30,6 +34,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n-train", type=int, default=9000)
     ap.add_argument("--subsample", type=int, default=1000, help="rows the fast path fits hyperparameters on")
+    ap.add_argument("--block-size", type=int, default=2500, help="largest block of the composite likelihood")
+    ap.add_argument("--skip-exact", action="store_true", help="fast models only (no pass/fail verdict)")
     ap.add_argument("--restarts", type=int, default=0, help="optimiser restarts (both models)")
     ap.add_argument("--threads", type=int, default=None, help="BLAS threads (default: library default)")
     ap.add_argument("--seed", type=int, default=0)
@@ -48,9 +54,10 @@ def main(argv: list[str] | None = None) -> dict:
 
     rows = {}
     with threadpool_limits(args.threads):
-        for name, fast in (("fast", True), ("exact", False)):
+        models = [("fast", True, "local_blocks"), ("subsample", True, "subsample"), ("exact", False, "local_blocks")]
+        for name, fast, method in models[: 2 if args.skip_exact else 3]:
             model = FastGPRegressor(fast=fast, subsample_size=args.subsample, n_restarts_optimizer=args.restarts,
-                                    random_state=args.seed)
+                                    hyperparameters=method, block_size=args.block_size, random_state=args.seed)
             t0 = time.perf_counter()
             model.fit(X[train], y[train])
             t1 = time.perf_counter()
@@ -58,21 +65,27 @@ def main(argv: list[str] | None = None) -> dict:
             t2 = time.perf_counter()
             err = mu - y[test]
             rows[name] = {
-                "path": model.path_, "n_hyperparameter": model.n_hyperparameter_, "kernel": str(model.kernel_),
+                "path": model.path_, "hyperparameter_method": model.hyperparameter_method_,
+                "n_hyperparameter": model.n_hyperparameter_, "n_blocks": model.n_blocks_, "kernel": str(model.kernel_),
                 "fit_seconds": t1 - t0, "predict_seconds": t2 - t1, "total_seconds": t2 - t0,
                 "mae": float(np.mean(np.abs(err))), "rmse": float(np.sqrt(np.mean(err**2))),
                 "coverage_95": float(np.mean(np.abs(err) <= 1.959964 * sd)),
             }
-            print(f"{name:>5}: fit {t1 - t0:8.1f} s  predict {t2 - t1:6.1f} s  MAE {rows[name]['mae']:.3f}  "
+            print(f"{name:>9}: fit {t1 - t0:8.1f} s  predict {t2 - t1:6.1f} s  MAE {rows[name]['mae']:.3f}  "
                   f"RMSE {rows[name]['rmse']:.3f}  95% coverage {rows[name]['coverage_95']:.3f}  {model.kernel_}",
                   flush=True)
+    if args.skip_exact:
+        return {"results": rows}
     mae_ratio = rows["fast"]["mae"] / rows["exact"]["mae"]
     speedup = rows["exact"]["total_seconds"] / rows["fast"]["total_seconds"]
+    ratio_subsample = rows["subsample"]["mae"] / rows["exact"]["mae"]
     report = {
         "data": "simulated single-wheel testbed (built-in simulator; not real data)",
-        "n_train": len(train), "n_test": len(test), "subsample": args.subsample, "restarts": args.restarts,
+        "n_train": len(train), "n_test": len(test), "subsample": args.subsample, "block_size": args.block_size,
+        "restarts": args.restarts, "load_average_end": list(os.getloadavg()),
         "threads": args.threads, "seed": args.seed, "machine": platform.platform(), "results": rows,
         "mae_ratio_fast_over_exact": mae_ratio, "speedup": speedup,
+        "mae_ratio_subsample_over_exact": ratio_subsample,
         "pass_mae_within_2pct": bool(mae_ratio <= 1.02), "pass_5x_faster": bool(speedup >= 5.0),
     }
     out = Path(args.out)

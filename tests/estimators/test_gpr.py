@@ -6,7 +6,9 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
-from workbench.estimators.gpr import FastGPRegressor, default_kernel
+from sklearn.gaussian_process.kernels import Matern
+
+from workbench.estimators.gpr import FastGPRegressor, _se_white_objective, default_kernel, kd_tree_blocks
 
 
 def _data(n=150, seed=0):
@@ -37,12 +39,81 @@ def test_auto_path_by_threshold_and_subsample_size():
     X, y = _data(120)
     small = FastGPRegressor(exact_threshold=200, random_state=0).fit(X, y)
     assert (small.path_, small.n_hyperparameter_) == ("exact", 120)
-    big = FastGPRegressor(exact_threshold=50, subsample_size=60, random_state=0).fit(X, y)
-    assert (big.path_, big.n_hyperparameter_) == ("fast", 60)
+    big = FastGPRegressor(exact_threshold=50, subsample_size=60, hyperparameters="subsample", random_state=0).fit(X, y)
+    assert (big.path_, big.hyperparameter_method_, big.n_hyperparameter_) == ("fast", "subsample", 60)
     # the posterior uses every training row even though the hyperparameters saw 60
     assert big.X_train_.shape[0] == 120
-    again = FastGPRegressor(exact_threshold=50, subsample_size=60, random_state=0).fit(X, y)
+    again = FastGPRegressor(exact_threshold=50, subsample_size=60, hyperparameters="subsample", random_state=0).fit(X, y)
     np.testing.assert_array_equal(again.predict(X), big.predict(X))
+    blocks = FastGPRegressor(exact_threshold=50, subsample_size=60, block_size=50, random_state=0).fit(X, y)
+    assert (blocks.path_, blocks.hyperparameter_method_, blocks.n_hyperparameter_) == ("fast", "local_blocks", 120)
+    assert blocks.n_blocks_ == len(kd_tree_blocks(X, 50)) > 1
+
+
+@pytest.mark.parametrize(
+    "kernel",
+    [ConstantKernel(1.7) * RBF([1.5, 0.5, 4.0]) + WhiteKernel(0.13), ConstantKernel(0.7) * RBF(0.8) + WhiteKernel(0.3)],
+    ids=["ard", "isotropic"],
+)
+def test_hand_written_gradient_equals_sklearn(kernel):
+    # Independent reference: scikit-learn's log marginal likelihood and its analytic gradient.
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(80, 3)) + 5.0  # off-centre: the objective must not assume centred inputs
+    y = np.sin(X).sum(axis=1) + 0.1 * rng.normal(size=80)
+    theta = kernel.theta + 0.2
+    ref = GaussianProcessRegressor(kernel=kernel, optimizer=None, alpha=1e-10).fit(X, y)
+    value_ref, grad_ref = ref.log_marginal_likelihood(theta, eval_gradient=True)
+    value, grad = _se_white_objective(kernel)(theta, X, y, 1e-10)
+    np.testing.assert_allclose(value, value_ref, rtol=1e-12)
+    np.testing.assert_allclose(grad, grad_ref, rtol=1e-8, atol=1e-9)
+
+
+def test_hand_written_gradient_only_for_the_default_kernel_family():
+    assert _se_white_objective(default_kernel(2)) is not None
+    assert _se_white_objective(ConstantKernel() * Matern([1.0, 1.0]) + WhiteKernel()) is None
+    assert _se_white_objective(ConstantKernel(1.0, "fixed") * RBF(1.0) + WhiteKernel()) is None
+    assert _se_white_objective(RBF(1.0) + WhiteKernel()) is None
+
+
+def test_kd_tree_blocks_partition_the_rows():
+    X = np.random.default_rng(0).normal(size=(1000, 3))
+    blocks = kd_tree_blocks(X, 300)
+    rows = np.concatenate(blocks)
+    np.testing.assert_array_equal(np.sort(rows), np.arange(1000))  # each row exactly once
+    assert all(150 <= len(b) <= 300 for b in blocks) and len(blocks) == 4
+    # spatial: blocks are separated along a split dimension (median splits), not random draws
+    first_split = np.argmax(np.ptp(X, axis=0))
+    halves = sorted(blocks, key=lambda b: X[b, first_split].mean())
+    assert X[halves[0], first_split].max() <= X[halves[-1], first_split].min()
+    assert [len(b) for b in kd_tree_blocks(X, 1000)] == [1000]
+
+
+def test_one_block_is_the_exact_marginal_likelihood():
+    # block_size >= n: the composite likelihood is the exact one, so refining the subsample's start
+    # must land on scikit-learn's exact optimum (same start, same L-BFGS-B).
+    X, y = _data(200)
+    kernel = ConstantKernel(1.0) * RBF([1.0, 1.0]) + WhiteKernel(0.1)
+    ours = FastGPRegressor(kernel, fast=True, subsample_size=80, block_size=500, n_restarts_optimizer=0,
+                           random_state=0).fit(X, y)
+    assert (ours.hyperparameter_method_, ours.n_blocks_, ours.n_hyperparameter_) == ("local_blocks", 1, 200)
+    start = FastGPRegressor(kernel, fast=True, subsample_size=80, hyperparameters="subsample",
+                            n_restarts_optimizer=0, random_state=0).fit(X, y).kernel_
+    ref = GaussianProcessRegressor(kernel=start, normalize_y=True, n_restarts_optimizer=0).fit(X, y)
+    np.testing.assert_allclose(ours.log_marginal_likelihood_value_, ref.log_marginal_likelihood_value_, rtol=1e-6)
+    np.testing.assert_allclose(ours.kernel_.theta, ref.kernel_.theta, atol=1e-3)
+
+
+def test_blocks_recover_full_data_hyperparameters_better_than_the_subsample():
+    # The claim behind the default: on dense data a random subsample's optimum is too smooth; the
+    # block composite likelihood of all rows gets a higher *exact* full-data marginal likelihood.
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-3, 3, size=(1200, 2))
+    y = np.sin(2.5 * X[:, 0]) * np.cos(1.5 * X[:, 1]) + 0.1 * rng.normal(size=1200)
+    common = dict(fast=True, subsample_size=60, n_restarts_optimizer=0, random_state=0)
+    sub = FastGPRegressor(hyperparameters="subsample", **common).fit(X, y)
+    blk = FastGPRegressor(hyperparameters="local_blocks", block_size=300, **common).fit(X, y)
+    full = GaussianProcessRegressor(kernel=sub.kernel_, normalize_y=True, optimizer=None).fit(X, y)
+    assert full.log_marginal_likelihood(blk.kernel_.theta) > full.log_marginal_likelihood(sub.kernel_.theta) + 10
 
 
 def test_posterior_matches_closed_form_with_fixed_kernel():
@@ -70,7 +141,9 @@ def test_default_kernel_is_ard_squared_exponential_plus_white():
 @pytest.mark.parametrize(
     ("params", "message"),
     [({"fast": "yes"}, "fast must be 'auto', True or False"), ({"subsample_size": 0}, "subsample_size must be"),
-     ({"kernel": "rbf"}, "kernel must be a sklearn")],
+     ({"kernel": "rbf"}, "kernel must be a sklearn"),
+     ({"hyperparameters": "vfe"}, "hyperparameters must be 'local_blocks' or 'subsample'"),
+     ({"block_size": 1}, "block_size must be")],
 )
 def test_bad_params_name_the_parameter(params, message):
     X, y = _data(20)

@@ -9,22 +9,41 @@ per hyperparameter), a hundred times or more, which is what makes exact GPR on p
 
 The fast path separates the two jobs:
 
-1. fit the hyperparameters by marginal likelihood on a seeded random subsample of
-   ``subsample_size`` rows (a few restarts): with a stationary kernel and i.i.d. noise the
-   hyperparameters are a property of the function and the noise, not of ``n``, and a
-   subsample of a thousand points pins them down well;
-2. compute the *exact* posterior on all ``n`` points with those hyperparameters fixed
-   (``optimizer=None``): one Cholesky factorisation, so the predictive mean and variance use
-   every training point.
+1. **hyperparameters** without the ``n x n`` factorisation, in two steps:
+
+   a. a start: marginal likelihood on a seeded random subsample of ``subsample_size`` rows
+      (scikit-learn's optimiser with restarts);
+   b. ``hyperparameters="local_blocks"`` (default): from that start, maximise the *block
+      composite likelihood* of **all** rows, ``sum_b log p(y_b | X_b, theta)`` over a partition
+      of the training set into spatial blocks of at most ``block_size`` rows (Eidsvik et al.
+      2014; the same objective trains the experts of a distributed GP, Deisenroth & Ng 2015).
+      The blocks are the leaves of a k-d tree on the inputs (median splits on the widest
+      dimension), so every block keeps the full local density of the data; only the
+      correlations across block borders are dropped. Cost: ``O(n block_size^2)`` per
+      evaluation instead of ``O(n^3)``.
+
+   Why step b: the marginal-likelihood optimum is not a property of the function alone. A
+   random subsample is ``n / subsample_size`` times sparser, and on the simulated testbed its
+   optimum has length scales 1.3-8x longer than the full-data optimum, which costs ~4 % MAE
+   (``tests/bench/bench_gpr.py``); blocks of neighbouring rows see the data as densely as the
+   full fit does. ``hyperparameters="subsample"`` stops after step a (cheaper, less accurate).
+2. the *exact* posterior on all ``n`` points with those hyperparameters fixed: one Cholesky
+   factorisation, so the predictive mean and variance use every training point.
 
 It is chosen automatically when ``n > exact_threshold`` (``fast="auto"``), or forced with
-``fast=True`` / ``fast=False``. The path taken and the number of points used for the
-hyperparameters are kept in ``path_`` and ``n_hyperparameter_``.
+``fast=True`` / ``fast=False``. The path taken, the method, the number of points used for the
+hyperparameters and the number of blocks are kept in ``path_``, ``hyperparameter_method_``,
+``n_hyperparameter_`` and ``n_blocks_``.
 
 References
 ----------
 .. [RW2006] C. E. Rasmussen and C. K. I. Williams, *Gaussian Processes for Machine Learning*,
    MIT Press, 2006, ch. 2 and 5.
+.. [Eidsvik2014] J. Eidsvik, B. A. Shaby, B. J. Reich, M. Wheeler and J. Niemi, "Estimation and
+   prediction in spatial models with block composite likelihoods", *Journal of Computational
+   and Graphical Statistics* 23(2), 2014: block composite likelihood, spatial blocks.
+.. [Deisenroth2015] M. P. Deisenroth and J. W. Ng, "Distributed Gaussian processes", ICML 2015:
+   hyperparameters by the sum of the experts' log marginal likelihoods.
 .. [Gonzalez] R. Gonzalez et al., "Slippage prediction for off-road mobile robots via machine
    learning regression and proprioceptive sensing" (paper 000): GPR with a squared-exponential
    kernel, hyperparameters by marginal likelihood.
@@ -36,9 +55,11 @@ from typing import Literal
 
 import numpy as np
 from scipy.linalg import cho_solve, cholesky, solve_triangular
+from scipy.optimize import minimize
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Kernel, WhiteKernel
+from sklearn.neighbors import KDTree
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted, validate_data
 
@@ -74,7 +95,13 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
     exact_threshold : int, default=2000
         Largest training set fitted exactly under ``fast="auto"``.
     subsample_size : int, default=1000
-        Rows (drawn without replacement, seeded) on which the hyperparameters are fitted.
+        Rows (drawn without replacement, seeded) of the starting hyperparameter fit (step a).
+    hyperparameters : {"local_blocks", "subsample"}, default="local_blocks"
+        Fast path only: refine the subsample's hyperparameters on the block composite
+        likelihood of all rows (``"local_blocks"``), or keep them (``"subsample"``).
+    block_size : int, default=2500
+        Largest block of the composite likelihood (k-d tree leaves hold ``block_size / 2`` to
+        ``block_size`` rows). Larger blocks are closer to the exact likelihood and cost more.
     random_state : int, RandomState or None, default=None
         Seeds the subsample and the optimiser's restarts.
 
@@ -83,10 +110,14 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
     kernel_ : Kernel
         The kernel with the fitted hyperparameters.
     path_ : {"exact", "fast"}
+    hyperparameter_method_ : {"exact", "subsample", "local_blocks"}
     n_hyperparameter_ : int
         Number of rows the hyperparameters were fitted on.
+    n_blocks_ : int
+        Blocks of the composite likelihood (1 unless ``hyperparameter_method_ == "local_blocks"``).
     log_marginal_likelihood_value_ : float
-        Log marginal likelihood of the fitted hyperparameters on those rows.
+        Log marginal likelihood (the block composite one for ``"local_blocks"``) of the fitted
+        hyperparameters on those rows.
     L_ : ndarray of shape (n_samples, n_samples)
         Lower Cholesky factor of ``K(X, X) + alpha I`` on all training rows.
     alpha_ : ndarray of shape (n_samples,)
@@ -105,6 +136,8 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
         fast: Literal["auto"] | bool = "auto",
         exact_threshold: int = 2000,
         subsample_size: int = 1000,
+        hyperparameters: Literal["local_blocks", "subsample"] = "local_blocks",
+        block_size: int = 2500,
         random_state=None,
     ):
         self.kernel = kernel
@@ -114,14 +147,20 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
         self.fast = fast
         self.exact_threshold = exact_threshold
         self.subsample_size = subsample_size
+        self.hyperparameters = hyperparameters
+        self.block_size = block_size
         self.random_state = random_state
 
     def _check_params(self) -> None:
         if self.fast not in ("auto", True, False):
             raise ValueError(f"fast must be 'auto', True or False; received {self.fast!r}")
-        for name in ("exact_threshold", "subsample_size", "n_restarts_optimizer"):
+        if self.hyperparameters not in ("local_blocks", "subsample"):
+            raise ValueError(
+                f"hyperparameters must be 'local_blocks' or 'subsample'; received {self.hyperparameters!r}"
+            )
+        for name in ("exact_threshold", "subsample_size", "n_restarts_optimizer", "block_size"):
             value = getattr(self, name)
-            low = 1 if name == "subsample_size" else 0
+            low = {"subsample_size": 1, "block_size": 2}.get(name, 0)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
                 raise ValueError(f"{name} must be an integer >= {low}; received {value!r}")
         if self.kernel is not None and not isinstance(self.kernel, Kernel):
@@ -152,10 +191,60 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
         ).fit(X[rows], y[rows])
         self.kernel_ = hyper.kernel_
         self.path_ = "fast" if fast else "exact"
+        self.hyperparameter_method_ = "subsample" if fast else "exact"
         self.n_hyperparameter_ = len(rows)
+        self.n_blocks_ = 1
         self.log_marginal_likelihood_value_ = float(hyper.log_marginal_likelihood_value_)
+        if fast and self.hyperparameters == "local_blocks" and n > len(rows) and self.kernel_.n_dims > 0:
+            self._fit_block_hyperparameters(X, y)
         self._fit_posterior(X, y)
         return self
+
+    def _fit_block_hyperparameters(self, X: np.ndarray, y: np.ndarray) -> None:
+        """Step b: maximise ``sum_b log p(y_b | X_b, theta)`` over k-d tree blocks of all rows.
+
+        Each block's log marginal likelihood and its gradient are scikit-learn's
+        (``GaussianProcessRegressor.log_marginal_likelihood``, R&W eq. 2.30 and 5.9); the target
+        is standardised once on all rows so every block shares one mean and scale. L-BFGS-B
+        within the kernel's bounds, started from the subsample's optimum (step a); the start is
+        kept if the optimiser does not improve on it.
+        """
+        y_norm = (y - np.mean(y)) / (np.std(y) or 1.0) if self.normalize_y else y
+        blocks = kd_tree_blocks(X, self.block_size)
+        objective = _se_white_objective(self.kernel_)
+        if objective is None:  # any other kernel: scikit-learn's generic gradient (slower, m x m x p memory)
+            experts = [
+                GaussianProcessRegressor(kernel=self.kernel_, alpha=self.alpha, optimizer=None, normalize_y=False).fit(
+                    X[b], y_norm[b]
+                )
+                for b in blocks
+            ]
+
+            def block_lml(theta):
+                return [e.log_marginal_likelihood(theta, eval_gradient=True, clone_kernel=False) for e in experts]
+        else:
+            parts = [(X[b] - X[b].mean(axis=0), y_norm[b]) for b in blocks]
+
+            def block_lml(theta):
+                return [objective(theta, Xb, yb, self.alpha) for Xb, yb in parts]
+
+        def negative(theta):
+            value, grad = 0.0, np.zeros_like(theta)
+            for v, g in block_lml(theta):
+                if not np.isfinite(v):
+                    return np.inf, np.zeros_like(theta)
+                value, grad = value + v, grad + g
+            return -value, -grad
+
+        start = self.kernel_.theta
+        start_value, _ = negative(start)
+        result = minimize(negative, start, jac=True, method="L-BFGS-B", bounds=self.kernel_.bounds)
+        theta, value = (result.x, result.fun) if result.fun < start_value else (start, start_value)
+        self.kernel_ = self.kernel_.clone_with_theta(theta)
+        self.hyperparameter_method_ = "local_blocks"
+        self.n_hyperparameter_ = X.shape[0]
+        self.n_blocks_ = len(blocks)
+        self.log_marginal_likelihood_value_ = float(-value)
 
     def _fit_posterior(self, X: np.ndarray, y: np.ndarray) -> None:
         """Exact posterior with fixed hyperparameters (R&W Alg. 2.1), one factorisation in place.
@@ -203,3 +292,75 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
         if return_std:
             return mean, (np.concatenate(stds) if stds else np.zeros(0)) * self._y_scale
         return mean
+
+
+def kd_tree_blocks(X: np.ndarray, block_size: int) -> list[np.ndarray]:
+    """Partition the rows of ``X`` into spatial blocks of ``block_size / 2`` to ``block_size`` rows.
+
+    The leaves of scikit-learn's k-d tree (median splits on the widest dimension; a leaf holds
+    ``leaf_size`` to ``2 leaf_size`` points), the kind of spatial blocks of Eidsvik et al. (2014).
+    Every row is in exactly one block; a set of at most ``block_size`` rows is one block.
+    """
+    if len(X) <= block_size:
+        return [np.arange(len(X))]
+    _, order, nodes, _ = KDTree(X, leaf_size=max(1, block_size // 2)).get_arrays()
+    return [np.sort(order[node["idx_start"] : node["idx_end"]]) for node in nodes if node["is_leaf"]]
+
+
+def _se_white_objective(kernel: Kernel):
+    """Log marginal likelihood and gradient for ``C * RBF + WhiteKernel`` without the ``m x m x p`` tensor.
+
+    Returns ``None`` unless ``kernel`` is :func:`default_kernel`'s structure with every
+    hyperparameter free (``theta = [log c, log l_1..l_d (or log l), log s_n^2]``). For that
+    kernel, ``K = c E + (s_n^2 + alpha) I`` with ``E_ij = exp(-1/2 sum_d (x_id - x_jd)^2 / l_d^2)``
+    and (R&W eq. 5.9) ``d log p / d theta_k = 1/2 tr((a a^T - K^-1) dK/dtheta_k)``, ``a = K^-1 y``:
+
+    - ``dK/dlog c = c E``; with ``W = (a a^T - K^-1) o c E`` the gradient is ``sum(W) / 2``;
+    - ``dK/dlog l_d = c E o D_d / l_d^2``, ``D_d,ij = (x_id - x_jd)^2``, and
+      ``sum_ij W_ij D_d,ij = 2 sum_i x_id^2 (W 1)_i - 2 x_d^T W x_d`` (W symmetric): two matrix
+      products instead of ``d`` more ``m x m`` arrays;
+    - ``dK/dlog s_n^2 = s_n^2 I``: ``s_n^2 tr(a a^T - K^-1) / 2``.
+
+    Hand-written because scikit-learn's generic ``eval_gradient`` materialises every
+    ``dK/dtheta_k`` (``m^2 p`` floats: 240 MB and ~5x the time at ``m = 2250``); the test
+    suite checks this against scikit-learn's value and gradient.
+    """
+    from sklearn.gaussian_process.kernels import Product, Sum
+
+    if not (isinstance(kernel, Sum) and isinstance(kernel.k1, Product) and isinstance(kernel.k2, WhiteKernel)):
+        return None
+    const, rbf = kernel.k1.k1, kernel.k1.k2
+    if not (isinstance(const, ConstantKernel) and type(rbf) is RBF):
+        return None
+    if any(h.fixed for h in kernel.hyperparameters):
+        return None
+    anisotropic = bool(rbf.anisotropic)
+
+    def objective(theta: np.ndarray, X: np.ndarray, y: np.ndarray, jitter: float):
+        c = np.exp(theta[0])
+        length = np.exp(theta[1:-1])
+        noise = np.exp(theta[-1])
+        if X.shape[1] != len(length) and anisotropic:
+            raise ValueError(f"kernel has {len(length)} length scales for {X.shape[1]} features")
+        Xs = X / length
+        sq = np.einsum("ij,ij->i", Xs, Xs)
+        E = np.exp(-0.5 * np.clip(sq[:, None] + sq[None, :] - 2.0 * (Xs @ Xs.T), 0.0, None))
+        Kf = c * E
+        K = Kf.copy()
+        K[np.diag_indices_from(K)] += noise + jitter
+        try:
+            L = cholesky(K, lower=True, overwrite_a=True, check_finite=False)
+        except np.linalg.LinAlgError:
+            return -np.inf, np.zeros_like(theta)
+        a = cho_solve((L, True), y, check_finite=False)
+        value = -0.5 * y @ a - np.log(np.diag(L)).sum() - 0.5 * len(y) * np.log(2.0 * np.pi)
+        inner = np.outer(a, a)
+        inner -= cho_solve((L, True), np.eye(len(y)), check_finite=False, overwrite_b=True)
+        W = inner * Kf
+        row = W.sum(axis=1)
+        S = 2.0 * (X**2).T @ row - 2.0 * np.einsum("id,id->d", X, W @ X)  # sum_ij W_ij (x_id - x_jd)^2
+        grad_length = 0.5 * S / length**2 if anisotropic else np.array([0.5 * S.sum() / length[0] ** 2])
+        grad = np.concatenate([[0.5 * row.sum()], grad_length, [0.5 * noise * np.trace(inner)]])
+        return value, grad
+
+    return objective

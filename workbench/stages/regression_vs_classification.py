@@ -27,7 +27,9 @@ result states how much they flatter each model against leave-runs-out.
 Model settings: SVR and KRR hyperparameters are tuned inside every fit by a small grid search
 with inner CV on a seeded subsample of that fit's training rows (no test row is seen); GPR
 hyperparameters by marginal likelihood through :class:`~workbench.estimators.gpr.FastGPRegressor`
-(fast path above ``gpr_exact_threshold`` training rows; path and rows used are reported).
+(fast path above ``gpr_exact_threshold`` training rows: a start on ``gpr_subsample`` rows refined on
+the block composite likelihood of all rows, blocks of at most ``gpr_block_size``; then the exact
+posterior on all rows; the path, method, rows and blocks of every fit are reported).
 Train/test times are wall-clock per fit, measured in the run, tuning included.
 
 Calibration of the GPR predictive Gaussian ``N(mu, sigma^2)``: coverage of central intervals
@@ -227,8 +229,13 @@ class RegressionVsClassificationParams(StageParams):
     classifiers: tuple[ModelSpec, ...] = Field(default_factory=lambda: (ModelSpec(name="svm_rbf", label="SVC"),))
     kernel: KernelSpec = KernelSpec()
     gpr_exact_threshold: int = Field(2000, ge=0)
-    """Above this many training rows GPR fits its hyperparameters on a subsample (fast path)."""
+    """Above this many training rows GPR takes the fast path (FastGPRegressor.exact_threshold)."""
     gpr_subsample: int = Field(600, ge=10)
+    """Rows of the fast path's starting hyperparameter fit."""
+    gpr_hyperparameters: Literal["local_blocks", "subsample"] = "local_blocks"
+    """Fast path: refine on the block composite likelihood of all rows, or keep the subsample's fit."""
+    gpr_block_size: int = Field(1250, ge=50)
+    """Largest block of the composite likelihood (FastGPRegressor.block_size)."""
     gpr_restarts: int = Field(1, ge=0, le=20)
     tune_subsample: int = Field(1500, ge=20)
     """Rows (seeded subsample of each fit's training rows) the SVR/KRR grid search runs on."""
@@ -333,6 +340,7 @@ def build_regressor(spec: RegressorSpec, params: RegressionVsClassificationParam
 
         gpr = FastGPRegressor(params.kernel.build(n_features), exact_threshold=params.gpr_exact_threshold,
                               subsample_size=params.gpr_subsample, n_restarts_optimizer=params.gpr_restarts,
+                              hyperparameters=params.gpr_hyperparameters, block_size=params.gpr_block_size,
                               random_state=seed)
         return Pipeline([("scale", StandardScaler()), ("model", gpr.set_params(**spec.params))])
     if spec.kind in ("svr", "krr"):
@@ -393,7 +401,8 @@ def _run_regressor(job: _RegJob) -> dict[str, Any]:
     info: dict[str, Any] = {}
     final = est.named_steps["model"] if isinstance(est, Pipeline) else est
     if job.spec.kind == "gpr":
-        info = {"path": final.path_, "n_hyperparameter": final.n_hyperparameter_, "kernel": str(final.kernel_)}
+        info = {"path": final.path_, "hyperparameter_method": final.hyperparameter_method_,
+                "n_hyperparameter": final.n_hyperparameter_, "n_blocks": final.n_blocks_, "kernel": str(final.kernel_)}
     elif isinstance(final, SubsampleGridSearchRegressor):
         info = {"best_params": {k.removeprefix("model__"): v for k, v in final.best_params_.items()},
                 "n_tune": final.n_tune_}
@@ -479,7 +488,7 @@ class RegressionVsClassificationResult:
     flattery: pd.DataFrame
     """Per model and metric: the value under each protocol and the random-split minus leave-runs-out gap."""
     gpr_fits: pd.DataFrame
-    """Per GPR fit: protocol, fold, path, n_train, n_hyperparameter, kernel."""
+    """Per GPR fit: protocol, fold, path, hyperparameter_method, n_train, n_hyperparameter, n_blocks, kernel."""
     tuning: pd.DataFrame
     series: pd.DataFrame | None
     """GPR test rows for the time plots: protocol, run, t, truth, mu, sigma."""

@@ -183,7 +183,10 @@ def info(result, rc: ReportContext) -> Section:
                                 "Within this protocol only; Holm-adjusted p-values."))
     if not result.gpr_fits.empty:
         blocks.append(Table("GPR fits: path and rows used for the hyperparameters", result.gpr_fits,
-                            "fast: marginal likelihood on a seeded subsample, exact posterior on all training rows."))
+                            "fast / local_blocks: marginal likelihood on a seeded subsample as the start, then the "
+                            "block composite likelihood of all training rows (n_blocks k-d tree blocks); "
+                            "fast / subsample: the subsample's hyperparameters kept. Both: exact posterior on all "
+                            "training rows. exact: hyperparameters and posterior on all rows."))
     if not result.tuning.empty:
         blocks.append(Table("SVR / KRR tuning per fit (grid search, inner CV on a training subsample)",
                             result.tuning))
