@@ -20,9 +20,14 @@ stages:
     classifiers:
       - {name: svm_rbf, label: SVC}
     kernel: {base: squared_exponential, ard: true, white_noise: true}
+    # GPR fast path above 2,000 training rows: a start on 600 random rows (no restarts: the
+    # refinement on all rows moves it), then the block composite likelihood of all rows in k-d
+    # tree blocks of <= 600 rows, then the exact posterior (bench_gpr.py measures it vs exact GPR).
     gpr_exact_threshold: 2000
     gpr_subsample: 600
-    gpr_restarts: 1
+    gpr_restarts: 0
+    gpr_hyperparameters: local_blocks
+    gpr_block_size: 600
     protocols: [holdout, repeated_cv, leave_runs_out]
     runs_splits: 5
     ablation: true

@@ -54,10 +54,15 @@ def main(argv: list[str] | None = None) -> dict:
 
     rows = {}
     with threadpool_limits(args.threads):
-        models = [("fast", True, "local_blocks"), ("subsample", True, "subsample"), ("exact", False, "local_blocks")]
-        for name, fast, method in models[: 2 if args.skip_exact else 3]:
-            model = FastGPRegressor(fast=fast, subsample_size=args.subsample, n_restarts_optimizer=args.restarts,
-                                    hyperparameters=method, block_size=args.block_size, random_state=args.seed)
+        # (name, fast, method, subsample, block size): "fast_study" = the settings of
+        # pipelines/regression_vs_classification.yaml (start on 600 rows, blocks of <= 600).
+        models = [("fast", True, "local_blocks", args.subsample, args.block_size),
+                  ("fast_study", True, "local_blocks", 600, 600),
+                  ("subsample", True, "subsample", args.subsample, args.block_size),
+                  ("exact", False, "local_blocks", args.subsample, args.block_size)]
+        for name, fast, method, subsample, block_size in models[: 3 if args.skip_exact else 4]:
+            model = FastGPRegressor(fast=fast, subsample_size=subsample, n_restarts_optimizer=args.restarts,
+                                    hyperparameters=method, block_size=block_size, random_state=args.seed)
             t0 = time.perf_counter()
             model.fit(X[train], y[train])
             t1 = time.perf_counter()
@@ -71,7 +76,7 @@ def main(argv: list[str] | None = None) -> dict:
                 "mae": float(np.mean(np.abs(err))), "rmse": float(np.sqrt(np.mean(err**2))),
                 "coverage_95": float(np.mean(np.abs(err) <= 1.959964 * sd)),
             }
-            print(f"{name:>9}: fit {t1 - t0:8.1f} s  predict {t2 - t1:6.1f} s  MAE {rows[name]['mae']:.3f}  "
+            print(f"{name:>10}: fit {t1 - t0:8.1f} s  predict {t2 - t1:6.1f} s  MAE {rows[name]['mae']:.3f}  "
                   f"RMSE {rows[name]['rmse']:.3f}  95% coverage {rows[name]['coverage_95']:.3f}  {model.kernel_}",
                   flush=True)
     if args.skip_exact:
@@ -79,13 +84,15 @@ def main(argv: list[str] | None = None) -> dict:
     mae_ratio = rows["fast"]["mae"] / rows["exact"]["mae"]
     speedup = rows["exact"]["total_seconds"] / rows["fast"]["total_seconds"]
     ratio_subsample = rows["subsample"]["mae"] / rows["exact"]["mae"]
+    ratio_study = rows["fast_study"]["mae"] / rows["exact"]["mae"]
     report = {
         "data": "simulated single-wheel testbed (built-in simulator; not real data)",
         "n_train": len(train), "n_test": len(test), "subsample": args.subsample, "block_size": args.block_size,
         "restarts": args.restarts, "load_average_end": list(os.getloadavg()),
         "threads": args.threads, "seed": args.seed, "machine": platform.platform(), "results": rows,
         "mae_ratio_fast_over_exact": mae_ratio, "speedup": speedup,
-        "mae_ratio_subsample_over_exact": ratio_subsample,
+        "mae_ratio_subsample_over_exact": ratio_subsample, "mae_ratio_fast_study_over_exact": ratio_study,
+        "speedup_fast_study": rows["exact"]["total_seconds"] / rows["fast_study"]["total_seconds"],
         "pass_mae_within_2pct": bool(mae_ratio <= 1.02), "pass_5x_faster": bool(speedup >= 5.0),
     }
     out = Path(args.out)

@@ -3,13 +3,13 @@
 Run: ``.venv/bin/python tests/bench/bench_scaling.py [--sizes 1 10 100]``; writes
 ``reports/bench/scaling.json`` and prints a table (rows, per-stage seconds, peak RSS).
 
-The single-wheel study on the built-in *simulated* testbed at three sizes: 10 runs (1x, ~13 k
-rows), 100 runs (10x) and 100 runs of 10x the length (100x, ~1.3 M rows). The stage settings are
-**identical across sizes** and reduced so the 100x run takes minutes, not hours: 5 x 1 CV on the
-dev/CV/test protocol; baselines ZeroR, OneR, J48, random forest and linear SVM, the last two fitted
-on at most 20 k / 5 k rows of each training fold (``max_train_rows``, super-linear learners);
-filter statistics on at most 100 k rows; exhaustive J48 wrapper; a 3-value leaf sweep and a
-5-trial Optuna search; significance with McNemar; decision; error analysis with the 4-class rerun.
+Every size runs **the large-data study itself**, ``pipelines/large/single_wheel_large.yaml``, with
+only ``data.runs`` / ``data.scale`` changed: 10 runs (1x, ~13 k rows), 100 runs (10x) and 100 runs
+of 10x the length (100x, ~1.3 M rows; the file as written). So the stage settings (5 x 1 CV on
+the dev/CV/test protocol, ``max_train_rows`` for the super-linear learners, filter statistics on
+at most 200 k rows, 15 Optuna trials, ...) are identical across sizes, and the 100x row is the
+large-data mode completing end to end on this machine, report included (``--report``; written to
+``reports/single_wheel_large/``).
 Each size runs in its own process (``python -m workbench -q run``) with a fresh ``WORKBENCH_HOME``
 (cold cache); per-stage seconds come from the run manifest, peak memory is the summed RSS of the
 process tree (workers included), sampled every 0.2 s. Load average recorded per size.
@@ -35,6 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_end_to_end import _TreeSampler  # noqa: E402
 
+LARGE_STUDY = ROOT / "pipelines" / "large" / "single_wheel_large.yaml"
 #: size multiplier -> (runs, scale)
 SIZES = {1: (10, 1.0), 10: (100, 1.0), 100: (100, 10.0)}
 STAGES = ("eda", "baselines", "filter_selection", "wrapper_selection", "tuning", "significance", "decision",
@@ -42,37 +43,27 @@ STAGES = ("eda", "baselines", "filter_selection", "wrapper_selection", "tuning",
 
 
 def study(size: int) -> dict:
+    """The large-data study with the data size of ``size``; the 100x study is the file unchanged."""
+    config = yaml.safe_load(LARGE_STUDY.read_text())
     runs, scale = SIZES[size]
-    return {
-        "name": f"scaling_{size}x",
-        "description": "bench_scaling: reduced single-wheel study, identical settings at every size (simulated data)",
-        "seed": 0,
-        "data": {"source": "simulated_single_wheel", "runs": runs, "scale": scale},
-        "splits": {"protocol": "dev_cv_test", "fractions": [0.2, 0.6, 0.2], "n_splits": 5, "n_repeats": 1},
-        "executor": {"backend": "joblib", "n_jobs": -1},
-        "stages": {
-            "eda": {"max_fit_rows": 20000, "max_points_per_run": 500, "max_runs": 20},
-            "baselines": {"models": ["zero_r", "one_r", "j48", {"name": "random_forest", "max_train_rows": 20000},
-                                     {"name": "svm", "max_train_rows": 5000}]},
-            "filter_selection": {"max_rows": 100000},
-            "wrapper_selection": {"model": "j48"},
-            "tuning": {"sweep": {"model": "j48", "parameter": "min_samples_leaf", "values": [1, 5, 20]},
-                       "search": {"j48": {"model": "j48", "n_trials": 5}}, "inner_folds": 3},
-            "significance": {"metric": "accuracy", "mcnemar": True},
-            "decision": {},
-            "error_analysis": {},
-        },
-    }
+    if (config["data"]["runs"], config["data"]["scale"]) != (runs, scale):
+        config["name"] = f"scaling_{size}x"
+        config["data"] = {**config["data"], "runs": runs, "scale": scale}
+    return config
 
 
 def run_size(size: int, tmp: Path) -> dict:
     path = tmp / f"scaling_{size}x.yaml"
     path.write_text(yaml.safe_dump(study(size), sort_keys=False))
+    name = study(size)["name"]
     home = tmp / f"home_{size}x"
     env = {**os.environ, "WORKBENCH_HOME": str(home), "PYTHONPATH": str(ROOT), "CI": "1"}
     load_before = os.getloadavg()
     t0 = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, "-m", "workbench", "-q", "run", str(path)], cwd=ROOT, env=env,
+    cmd = [sys.executable, "-m", "workbench", "-q", "run", str(path)]
+    if size == 100:
+        cmd.append("--report")
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     with _TreeSampler(proc.pid) as sampler:
         out, _ = proc.communicate()
@@ -85,7 +76,7 @@ def run_size(size: int, tmp: Path) -> dict:
                  "load_sampled_mean": round(sum(sampler.load) / len(sampler.load), 2) if sampler.load else None,
                  "load_sampled_max": round(max(sampler.load), 2) if sampler.load else None}
     try:
-        m = json.loads((home / "runs" / f"scaling_{size}x" / "latest.json").read_text())
+        m = json.loads((home / "runs" / name / "latest.json").read_text())
         rec["rows"] = m["data"]["rows"]
         rec["stages"] = {s["name"]: s["seconds"] for s in m["stages"]}
         rec["total_s"] = m["total_seconds"]

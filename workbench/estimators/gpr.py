@@ -55,6 +55,7 @@ from typing import Literal
 
 import numpy as np
 from scipy.linalg import cho_solve, cholesky, solve_triangular
+from scipy.linalg.lapack import dpotri
 from scipy.optimize import minimize
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.gaussian_process import GaussianProcessRegressor
@@ -354,8 +355,15 @@ def _se_white_objective(kernel: Kernel):
             return -np.inf, np.zeros_like(theta)
         a = cho_solve((L, True), y, check_finite=False)
         value = -0.5 * y @ a - np.log(np.diag(L)).sum() - 0.5 * len(y) * np.log(2.0 * np.pi)
+        # K^-1 from the factor (LAPACK potri: ~n^3/3 flops after the factorisation, a third of
+        # solving against the identity); potri fills the lower triangle only.
+        K_inv, info = dpotri(L, lower=1, overwrite_c=1)
+        if info != 0:
+            return -np.inf, np.zeros_like(theta)
+        K_inv = np.tril(K_inv)
+        K_inv += np.tril(K_inv, -1).T
         inner = np.outer(a, a)
-        inner -= cho_solve((L, True), np.eye(len(y)), check_finite=False, overwrite_b=True)
+        inner -= K_inv
         W = inner * Kf
         row = W.sum(axis=1)
         S = 2.0 * (X**2).T @ row - 2.0 * np.einsum("id,id->d", X, W @ X)  # sum_ij W_ij (x_id - x_jd)^2
