@@ -136,7 +136,10 @@ def test_gpr_uncertainty_and_paths(result):
     assert 0 <= cal.coverage["empirical"].min() <= cal.coverage["empirical"].max() <= 1
     assert np.isfinite(cal.nlpd) and cal.n == res.protocols["holdout"].models["GPR"].confusion.sum()
     assert set(res.gpr_fits["path"]) == {"fast"}  # threshold 50 < training rows
-    assert (res.gpr_fits["n_hyperparameter"] == 40).all()
+    # default method: the 40-row start is refined on every training row (block composite likelihood)
+    assert set(res.gpr_fits["hyperparameter_method"]) == {"local_blocks"}
+    assert (res.gpr_fits["n_hyperparameter"] == res.gpr_fits["n_train"]).all()
+    assert (res.gpr_fits["n_blocks"] >= 1).all()
     assert set(res.series["protocol"]) == {"holdout", "leave_runs_out"}
     assert not res.tuning.empty and set(res.tuning["model"]) == {"SVR", "KRR"}
 
