@@ -1,10 +1,10 @@
 # Large-data mode (issue #11): the single-wheel study on a ~100x larger simulated dataset
-# (100 runs x 10x longer = ~1.3 M rows at 100 Hz). Opt-in: it lives in pipelines/large/, so
+# (100 runs x 10x longer: ~1.1 M rows after cleaning at 100 Hz; the overview table gives the count). Opt-in: it lives in pipelines/large/, so
 # `make report` (pipelines/*.yaml) does not run it. Run it with
 #   .venv/bin/python -m workbench run pipelines/large/single_wheel_large.yaml --report
 #
 # What is reduced here, and why (every reduction is declared in this file and shown in the report):
-# - splits: 5 x 1 CV instead of 10 x 10. One repetition of 5 folds on ~790 k pool rows; with this
+# - splits: 5 x 1 CV instead of 10 x 10. One repetition of 5 folds on the CV pool (60 % of the rows, ~640 k); with this
 #   many rows the fold-to-fold spread is small, and 100 fits per model would not fit a 2-core budget.
 # - svm, mlp, random_forest fit on a seeded random subsample of each training fold
 #   (ModelSpec.max_train_rows; the model label says "fit on <= N rows"). Linear SMO is ~O(n^2),
@@ -14,10 +14,10 @@
 #   (OneR's 10-fold CV and the k-NN mutual information are super-linear); n_rows is reported.
 # - EDA's distribution fits subsample (max_fit_rows, as in the default study).
 # - tuning: the Optuna search runs 15 trials (the default study: 100); the J48 leaf sweep covers
-#   1, 2, 5, 10, 20, 50 (6 values: at ~630 k training rows, leaves of 1-10 rows differ little).
+#   1, 2, 5, 10, 20, 50 (6 values: at ~510 k training rows per fold, leaves of 1-10 rows differ little).
 name: single_wheel_large
 description: >
-  Large-data mode of the single-wheel study: the same procedure on ~1.3 M simulated rows, with
+  Large-data mode of the single-wheel study: the same procedure on 100x the default data (100 simulated runs of 10x the length), with
   5 x 1 CV and stage-level subsampling for the super-linear learners (declared in the study file).
 seed: 0
 data:
@@ -53,4 +53,4 @@ stages:
   decision: {}
   error_analysis: {}
 report:
-  title: "Single-wheel slip at scale: ~1.3 M simulated rows (large-data mode, 5 x 1 CV, subsampled SVM/MLP/RF)"
+  title: "Single-wheel slip at scale: 100x the default data (large-data mode, 5 x 1 CV, subsampled SVM/MLP/RF)"

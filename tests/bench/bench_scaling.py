@@ -5,7 +5,7 @@ Run: ``.venv/bin/python tests/bench/bench_scaling.py [--sizes 1 10 100]``; write
 
 Every size runs **the large-data study itself**, ``pipelines/large/single_wheel_large.yaml``, with
 only ``data.runs`` / ``data.scale`` changed: 10 runs (1x, ~13 k rows), 100 runs (10x) and 100 runs
-of 10x the length (100x, ~1.3 M rows; the file as written). So the stage settings (5 x 1 CV on
+of 10x the length (100x, ~1.1 M rows after cleaning; the file as written). So the stage settings (5 x 1 CV on
 the dev/CV/test protocol, ``max_train_rows`` for the super-linear learners, filter statistics on
 at most 200 k rows, 15 Optuna trials, ...) are identical across sizes, and the 100x row is the
 large-data mode completing end to end on this machine, report included (``--report``; written to
