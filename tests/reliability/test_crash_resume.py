@@ -163,3 +163,23 @@ def test_optuna_search_resumes_after_a_kill(tmp_path):
                                (family.study_name,)).fetchone()[0]
     assert names == [family.study_name]  # the killed run's study was reused, not a new one made
     assert finished == 30
+
+
+def test_two_concurrent_runs_of_one_search_run_n_trials_once(tmp_path):
+    # Both processes share the work dir (cache + Optuna storage). Without the per-search lock each
+    # would run all 30 trials (60 in the storage) and fail the other's RUNNING trial.
+    (tmp_path / "s.yaml").write_text(TUNING_STUDY)
+    home = tmp_path / "home"
+    db = home / "optuna" / "tune_crash.sqlite3"
+    procs = [popen("-q", "run", "s.yaml", cwd=tmp_path, home=home) for _ in range(2)]
+    outs = [p.communicate(timeout=240) for p in procs]
+    for p, (_, err) in zip(procs, outs, strict=True):
+        assert p.returncode == 0, err[-3000:]
+    assert _finished_trials(db) == 30
+    with sqlite3.connect(db) as con:
+        states = dict(con.execute("select state, count(*) from trials group by state").fetchall())
+    assert states == {"COMPLETE": 30} or set(states) <= {"COMPLETE", "PRUNED"}, states
+    manifest = latest_manifest(home, "tune_crash")
+    (stage,) = manifest["stages"]
+    family = joblib.load(entry_dir(home, stage["key"]) / "result.joblib").families["j48"]
+    assert family.n_finished == 30

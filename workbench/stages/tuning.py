@@ -30,8 +30,10 @@ bit-reproducible, since the history each worker's sampler sees depends on timing
 from __future__ import annotations
 
 import difflib
+import hashlib
 import json
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -666,53 +668,57 @@ def run_search(ctx, family_name: str, family: SearchFamily, features: tuple[str,
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage = ctx.optuna_storage
-    # Load first to count what an earlier (interrupted) run finished; the sampler seed depends on it.
-    probe = optuna.create_study(storage=storage, study_name=study_name, direction=direction, load_if_exists=True)
-    for t in probe.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
-        # Left RUNNING by a killed process (trials of one search run one at a time, in this process).
-        probe.tell(t.number, state=TrialState.FAIL)
-    done_states = (TrialState.COMPLETE, TrialState.PRUNED)
-    n_before = len(probe.get_trials(deepcopy=False, states=done_states))
-    sampler = optuna.samplers.TPESampler(seed=ctx.seed_for("tuning", family_name, n_before))
-    pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0) if pruning \
-        else optuna.pruners.NopPruner()
-    study = optuna.load_study(storage=storage, study_name=study_name, sampler=sampler, pruner=pruner)
-    remaining = family.n_trials - n_before
-    obj = _Objective(family, space, X, y_fit, y_true, labels, ds.class_edges, inner, seed, objective, pruning)
-    t0 = time.perf_counter()
-    stopped_by = "n_trials"
-    n_workers = max(1, int(getattr(ctx.executor, "n_workers", 1)))
-    if remaining > 0 and parallel and n_workers > 1 and remaining > 1:
-        quotas = [len(q) for q in np.array_split(np.arange(remaining), min(n_workers, remaining))]
-        wall_deadline = None if family.timeout_s is None else time.time() + family.timeout_s
-        jobs = [_TrialsJob(storage, study_name, obj, q, ctx.seed_for("tuning", family_name, n_before, "worker", w),
-                           pruning, wall_deadline)
-                for w, q in enumerate(quotas)]
-        with ctx.progress.task(f"tuning: optuna {family_name} on {len(jobs)} workers", total=len(jobs)) as advance:
-            outs = ctx.executor.map(_optimize_on_worker, jobs, on_done=advance)
-        if any(o == "timeout" for o in outs):
-            stopped_by = "timeout"
+    # One search at a time per Optuna study on this machine: two processes running the same study
+    # (same work dir) would each run the remaining trials (n_trials exceeded) and would mark each
+    # other's RUNNING trial failed below. The second waits, then finds the trials done.
+    with _search_lock(ctx, study_name):
+        # Load first to count what an earlier (interrupted) run finished; the sampler seed depends on it.
+        probe = optuna.create_study(storage=storage, study_name=study_name, direction=direction, load_if_exists=True)
+        for t in probe.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
+            # Left RUNNING by a killed process (trials of one search run one at a time, in this process).
+            probe.tell(t.number, state=TrialState.FAIL)
+        done_states = (TrialState.COMPLETE, TrialState.PRUNED)
+        n_before = len(probe.get_trials(deepcopy=False, states=done_states))
+        sampler = optuna.samplers.TPESampler(seed=ctx.seed_for("tuning", family_name, n_before))
+        pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0) if pruning \
+            else optuna.pruners.NopPruner()
         study = optuna.load_study(storage=storage, study_name=study_name, sampler=sampler, pruner=pruner)
-    elif remaining > 0:
-        total = remaining
-        with ctx.progress.task(f"tuning: optuna {family_name}", total=total) as advance:
-            finished = 0
-            deadline = None if family.timeout_s is None else t0 + family.timeout_s
-            # Loop until `remaining` trials are complete or pruned (a failed trial does not count),
-            # bounded so a configuration that always fails cannot loop forever.
-            attempts = 0
-            while finished < remaining and attempts < 2 * remaining:
-                left = None if deadline is None else deadline - time.perf_counter()
-                if left is not None and left <= 0:
-                    stopped_by = "timeout"
-                    break
-                study.optimize(obj, n_trials=1, timeout=left, catch=(ValueError,), n_jobs=1,
-                               gc_after_trial=False, show_progress_bar=False)
-                attempts += 1
-                last = study.get_trials(deepcopy=False)[-1]
-                if last.state in done_states:
-                    finished += 1
-                    advance(1)
+        remaining = family.n_trials - n_before
+        obj = _Objective(family, space, X, y_fit, y_true, labels, ds.class_edges, inner, seed, objective, pruning)
+        t0 = time.perf_counter()
+        stopped_by = "n_trials"
+        n_workers = max(1, int(getattr(ctx.executor, "n_workers", 1)))
+        if remaining > 0 and parallel and n_workers > 1 and remaining > 1:
+            quotas = [len(q) for q in np.array_split(np.arange(remaining), min(n_workers, remaining))]
+            wall_deadline = None if family.timeout_s is None else time.time() + family.timeout_s
+            jobs = [_TrialsJob(storage, study_name, obj, q, ctx.seed_for("tuning", family_name, n_before, "worker", w),
+                               pruning, wall_deadline)
+                    for w, q in enumerate(quotas)]
+            with ctx.progress.task(f"tuning: optuna {family_name} on {len(jobs)} workers", total=len(jobs)) as advance:
+                outs = ctx.executor.map(_optimize_on_worker, jobs, on_done=advance)
+            if any(o == "timeout" for o in outs):
+                stopped_by = "timeout"
+            study = optuna.load_study(storage=storage, study_name=study_name, sampler=sampler, pruner=pruner)
+        elif remaining > 0:
+            total = remaining
+            with ctx.progress.task(f"tuning: optuna {family_name}", total=total) as advance:
+                finished = 0
+                deadline = None if family.timeout_s is None else t0 + family.timeout_s
+                # Loop until `remaining` trials are complete or pruned (a failed trial does not count),
+                # bounded so a configuration that always fails cannot loop forever.
+                attempts = 0
+                while finished < remaining and attempts < 2 * remaining:
+                    left = None if deadline is None else deadline - time.perf_counter()
+                    if left is not None and left <= 0:
+                        stopped_by = "timeout"
+                        break
+                    study.optimize(obj, n_trials=1, timeout=left, catch=(ValueError,), n_jobs=1,
+                                   gc_after_trial=False, show_progress_bar=False)
+                    attempts += 1
+                    last = study.get_trials(deepcopy=False)[-1]
+                    if last.state in done_states:
+                        finished += 1
+                        advance(1)
     seconds = time.perf_counter() - t0
     names = list(space)
     trials = _trials_frame(study, names)
@@ -758,6 +764,23 @@ def tuning(ctx, params: TuningParams, *, wrapper_selection: Any | None = None) -
         inner_folds=params.inner_folds, inner_rows=len(ctx.splits.pool), test_train_ratio=ctx.splits.test_train_ratio,
     )
 
+
+
+@contextmanager
+def _search_lock(ctx, study_name: str):
+    """Hold an exclusive lock file for one Optuna study (``<work dir>/optuna/locks/``) while it runs.
+
+    ``filelock`` (an OS file lock, released by the OS if the process dies, so a killed run never
+    leaves it held). It serialises processes on one machine that share the work dir; runs on
+    different machines against one server database are not serialised (use ``parallel_trials``).
+    """
+    from filelock import FileLock
+
+    folder = ctx.workdir / "optuna" / "locks"
+    folder.mkdir(parents=True, exist_ok=True)
+    name = hashlib.sha256(f"{ctx.optuna_storage}|{study_name}".encode()).hexdigest()[:24]
+    with FileLock(str(folder / f"{name}.lock")):
+        yield
 
 STAGE = tuning
 
