@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+import pandas as pd
+
 from workbench.report.model import ReportContext, Section, Table, Text
 from workbench.stages.calibration import CalibrationResult
 
 
 def info(result: CalibrationResult, rc: ReportContext) -> Section:
-    t = result.table
+    t = result.table.copy()
+    # Counts (n_samples) are shown as integers, not as 13193.000.
+    counts = t["quantity"].astype(str).str.startswith("n_")
+    for col in ("paper", "simulator"):
+        values = [int(v) if c and v == v else v for v, c in zip(t[col].astype(object), counts, strict=True)]
+        t[col] = pd.Series(values, index=t.index, dtype=object)
     return Section(
         "calibration",
         "Simulator calibration",
