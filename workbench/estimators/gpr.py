@@ -204,9 +204,10 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
     def _fit_block_hyperparameters(self, X: np.ndarray, y: np.ndarray) -> None:
         """Step b: maximise ``sum_b log p(y_b | X_b, theta)`` over k-d tree blocks of all rows.
 
-        Each block's log marginal likelihood and its gradient are scikit-learn's
-        (``GaussianProcessRegressor.log_marginal_likelihood``, R&W eq. 2.30 and 5.9); the target
-        is standardised once on all rows so every block shares one mean and scale. L-BFGS-B
+        Each block's log marginal likelihood and gradient (R&W eq. 2.30 and 5.9) come from
+        :func:`_se_white_objective` for the default ``C * RBF + White`` family, otherwise from
+        scikit-learn's ``GaussianProcessRegressor.log_marginal_likelihood``; the target is
+        standardised once on all rows so every block shares one mean and scale. L-BFGS-B
         within the kernel's bounds, started from the subsample's optimum (step a); the start is
         kept if the optimiser does not improve on it.
         """
