@@ -2,10 +2,11 @@
 
 Run: ``.venv/bin/python tests/bench/bench_gpr.py [--n-train 9000] [--restarts 0] [--threads 1]``.
 Prints a table and writes ``reports/bench/gpr.json``. Pass criteria (issue #6): fast-path MAE
-within 2 % of exact GPR's, and fast fit + predict at least 5x faster. Three models: ``fast`` (the
+within 2 % of exact GPR's, and fast fit + predict at least 5x faster. Four models: ``fast`` (the
 default fast path: subsample start + block composite likelihood on all rows, then the exact
-posterior), ``subsample`` (hyperparameters from the subsample only; shown for comparison) and
-``exact``. ``--skip-exact`` runs the two fast models only (for trying block sizes). Data: the built-in
+posterior), ``fast_study`` (the same with the regression study's settings), ``subsample``
+(hyperparameters from the subsample only; shown for comparison) and ``exact``. ``--skip-exact``
+runs the three fast models only (for trying block sizes). Data: the built-in
 *simulated* single-wheel testbed (default study data), features standardised on the training
 rows; both models use the same kernel (squared-exponential ARD + white noise), the same
 optimiser restarts and the same seed; only the rows the hyperparameters are fitted on differ.

@@ -53,9 +53,13 @@ def study(size: int) -> dict:
 
 
 def run_size(size: int, tmp: Path) -> dict:
-    path = tmp / f"scaling_{size}x.yaml"
-    path.write_text(yaml.safe_dump(study(size), sort_keys=False))
-    name = study(size)["name"]
+    config = study(size)
+    name = config["name"]
+    if config == yaml.safe_load(LARGE_STUDY.read_text()):
+        path = LARGE_STUDY  # the 100x size: run the study file itself (its report names it)
+    else:
+        path = tmp / f"scaling_{size}x.yaml"
+        path.write_text(yaml.safe_dump(config, sort_keys=False))
     home = tmp / f"home_{size}x"
     env = {**os.environ, "WORKBENCH_HOME": str(home), "PYTHONPATH": str(ROOT), "CI": "1"}
     load_before = os.getloadavg()

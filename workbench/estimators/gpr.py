@@ -59,7 +59,7 @@ from scipy.linalg.lapack import dpotri
 from scipy.optimize import minimize
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.gaussian_process import GaussianProcessRegressor
-from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Kernel, WhiteKernel
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Kernel, Product, Sum, WhiteKernel
 from sklearn.neighbors import KDTree
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted, validate_data
@@ -327,8 +327,6 @@ def _se_white_objective(kernel: Kernel):
     ``dK/dtheta_k`` (``m^2 p`` floats: 240 MB and ~5x the time at ``m = 2250``); the test
     suite checks this against scikit-learn's value and gradient.
     """
-    from sklearn.gaussian_process.kernels import Product, Sum
-
     if not (isinstance(kernel, Sum) and isinstance(kernel.k1, Product) and isinstance(kernel.k2, WhiteKernel)):
         return None
     const, rbf = kernel.k1.k1, kernel.k1.k2
@@ -342,8 +340,6 @@ def _se_white_objective(kernel: Kernel):
         c = np.exp(theta[0])
         length = np.exp(theta[1:-1])
         noise = np.exp(theta[-1])
-        if X.shape[1] != len(length) and anisotropic:
-            raise ValueError(f"kernel has {len(length)} length scales for {X.shape[1]} features")
         Xs = X / length
         sq = np.einsum("ij,ij->i", Xs, Xs)
         E = np.exp(-0.5 * np.clip(sq[:, None] + sq[None, :] - 2.0 * (Xs @ Xs.T), 0.0, None))

@@ -13,7 +13,7 @@ def info(result: CalibrationResult, rc: ReportContext) -> Section:
     # Counts (n_samples) are shown as integers, not as 13193.000.
     counts = t["quantity"].astype(str).str.startswith("n_")
     for col in ("paper", "simulator"):
-        values = [int(v) if c and v == v else v for v, c in zip(t[col].astype(object), counts, strict=True)]
+        values = [int(v) if c and pd.notna(v) else v for v, c in zip(t[col].astype(object), counts, strict=True)]
         t[col] = pd.Series(values, index=t.index, dtype=object)
     return Section(
         "calibration",
