@@ -19,10 +19,12 @@ PIPELINES = Path("pipelines")
 
 
 def _progress(args):
-    from workbench.engine.progress import Progress, RichProgress
+    from workbench.engine.progress import HeartbeatProgress, Progress, RichProgress
 
-    if args.quiet or os.environ.get("CI") or not sys.stderr.isatty():
+    if args.quiet:
         return Progress()
+    if os.environ.get("CI") or not sys.stderr.isatty():
+        return HeartbeatProgress(sys.stderr, interval=30.0)  # a log, a pipe, CI: a line at least every 30 s
     return RichProgress()
 
 
@@ -39,6 +41,24 @@ def cmd_validate(args) -> int:
     config = load_study(args.study)
     order = stage_order(config, REGISTRY, str(args.study))
     _say(args, f"{args.study}: valid study '{config.name}' with stages: {', '.join(order) or '(none)'}")
+    if not getattr(args, "no_data", False):
+        from workbench.data.preflight import check_data
+
+        for line in check_data(config):
+            _say(args, f"  {line}")
+    return 0
+
+
+def cmd_init(args) -> int:
+    from workbench.data.inspect import inspect_path
+    from workbench.study_init import study_name, write_study
+
+    classes = tuple(c.strip() for c in args.classes.split(",") if c.strip()) if args.classes else None
+    summary = inspect_path(args.path, target=args.target, task=args.task, group=args.group, classes=classes)
+    out = Path(args.out) if args.out else PIPELINES / f"{study_name(Path(args.path))}.yaml"
+    path = write_study(summary, out, force=args.force, name=args.name)
+    _say(args, path.read_text(encoding="utf-8").split("\nname:")[0])
+    _say(args, f"study written: {path}\n  next: workbench validate {path}   then: workbench run {path} --report")
     return 0
 
 
@@ -146,8 +166,25 @@ def cmd_export(args) -> int:
 
 
 def cmd_list(args) -> int:
+    from workbench.engine.params_doc import param_rows
     from workbench.stages import REGISTRY
 
+    if getattr(args, "stage", None):
+        from workbench.config import did_you_mean
+        from workbench.errors import ConfigError
+
+        if args.stage not in REGISTRY:
+            raise ConfigError(f"unknown stage {args.stage!r}" + did_you_mean(args.stage, list(REGISTRY))
+                              + f" Stages: {', '.join(REGISTRY)}")
+        spec = REGISTRY[args.stage]
+        deps = ", ".join(spec.required + tuple(f"{o}?" for o in spec.optional)) or "-"
+        print(f"{spec.name} (v{spec.version}): {spec.description}\n  inputs: {deps}\n  parameters "
+              f"(stages.{spec.name}.KEY in a study file):")
+        for row in param_rows(spec.Params):
+            print(f"    {row.name:<24} {row.type:<34} default {row.default}")
+            if row.doc:
+                print(f"        {row.doc}")
+        return 0
     folder = Path(args.pipelines)
     studies = sorted(folder.glob("*.yaml")) if folder.exists() else []
     print("Studies:")
@@ -159,6 +196,10 @@ def cmd_list(args) -> int:
     for name, spec in REGISTRY.items():
         deps = ", ".join(spec.required + tuple(f"{o}?" for o in spec.optional)) or "-"
         print(f"  {name:<28} v{spec.version}  inputs: {deps:<40} {spec.description}")
+        keys = ", ".join(f"{r.name}={r.default}" if len(r.default) <= 24 else r.name for r in param_rows(spec.Params))
+        print(textwrap.fill(keys or "(no parameters)", width=110, initial_indent="      params: ",
+                            subsequent_indent="              "))
+    print("`workbench list STAGE` explains each parameter of one stage.")
     return 0
 
 
@@ -212,6 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
               workbench run pipelines/single_wheel_slip.yaml --report
               workbench run pipelines/single_wheel_slip.yaml --stages tuning --force
               workbench validate pipelines/my_study.yaml
+              workbench init data/my_table.csv --out pipelines/my_study.yaml
             """
         ),
     )
@@ -248,10 +290,24 @@ def build_parser() -> argparse.ArgumentParser:
 
     v = sub.add_parser("validate", help="check a study file and its stage graph without running it")
     v.add_argument("study", type=Path)
+    v.add_argument("--no-data", action="store_true", help="check the file only; do not open the data")
     v.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
     v.set_defaults(func=cmd_validate)
 
-    ls = sub.add_parser("list", help="list the studies in pipelines/ and the available stages")
+    ini = sub.add_parser("init", help="inspect a table or a folder of raw runs and write a runnable study file")
+    ini.add_argument("path", type=Path, help="CSV / Parquet / ARFF table, or a folder of runs (CLASS/STREAM_RUN.csv)")
+    ini.add_argument("--out", help="study file to write (default: pipelines/<data name>.yaml)")
+    ini.add_argument("--name", help="study name (default: from the data's file name)")
+    ini.add_argument("--target", help="target column (default: guessed by name: slip, label, class, terrain...)")
+    ini.add_argument("--task", choices=("classification", "regression"), help="default: from the target's values")
+    ini.add_argument("--group", help="run/group column for grouped folds (default: guessed: run, session, trial...)")
+    ini.add_argument("--classes", help="comma-separated classes in order (raw runs: also which folders to use)")
+    ini.add_argument("--force", action="store_true", help="overwrite an existing study file")
+    ini.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
+    ini.set_defaults(func=cmd_init)
+
+    ls = sub.add_parser("list", help="list the studies in pipelines/ and the stages with their parameters")
+    ls.add_argument("stage", nargs="?", help="explain the parameters of this stage")
     ls.add_argument("--pipelines", default=str(PIPELINES))
     ls.set_defaults(func=cmd_list)
 

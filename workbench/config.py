@@ -94,8 +94,35 @@ class TableSource(Strict):
     continuous_target: str | None = None
     """Optional continuous column kept beside a class target (error-vs-slip plots)."""
     drop_out_of_range: bool = False
-    """With ``labels``: drop rows whose slip is outside [0, 100] % (paper 001's cleaning, counted in the
-    report) instead of refusing the table."""
+    """Old spelling of ``out_of_range: drop`` (kept for existing study files)."""
+    out_of_range: Literal["keep", "clip", "drop", "error"] | None = None
+    """What to do with target values outside ``slip_range`` (real slip is often negative or above 100 %:
+    skid, braking, reversal). ``keep`` (the default): keep every row; the class bins are open-ended, so a
+    value below the first edge is the first class and one at or above the last edge the last class.
+    ``clip``: clamp the values to ``slip_range``. ``drop``: remove the rows (paper 001's cleaning; counted
+    in the report). ``error``: refuse the table, naming the first such row. Every choice is reported."""
+    slip_range: tuple[float, float] = (0.0, 100.0)
+    """The range ``out_of_range`` refers to, in the target's unit (percent)."""
+    group: str | None = None
+    """Column naming the runs (kept out of the features; the column of group-aware splits). Default:
+    ``run`` when the table has it."""
+    classes: tuple[str, ...] | None = None
+    """Class order of a class target (e.g. ``[low, moderate, high]``); a label not listed is an error.
+    Default: the ARFF/Parquet declaration, else numbers by value, else alphabetical."""
+
+    @model_validator(mode="after")
+    def _range_policy(self) -> TableSource:
+        lo, hi = self.slip_range
+        if not lo < hi:
+            raise ValueError(f"slip_range must be [low, high] with low < high, got [{lo:g}, {hi:g}]")
+        if self.drop_out_of_range and self.out_of_range not in (None, "drop"):
+            raise ValueError(f"drop_out_of_range: true contradicts out_of_range: {self.out_of_range}; keep one")
+        return self
+
+    @property
+    def range_policy(self) -> str:
+        """The effective ``out_of_range`` policy (``drop_out_of_range: true`` means ``drop``)."""
+        return self.out_of_range or ("drop" if self.drop_out_of_range else "keep")
 
 
 class RawStream(Strict):

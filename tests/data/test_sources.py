@@ -23,13 +23,36 @@ def test_continuous_slip_is_cleaned_and_cut_into_classes(tmp_path):
     frame = pd.DataFrame({"f": np.arange(8.0), "slip": [-5, 10, 29.9, 30, 59, 60, 100, 120]})
     labels = {"edges": [30, 60], "names": ["low", "moderate", "high"]}
     with pytest.raises(DataError, match="column 'slip', row 1: value -5 is outside \\[0, 100\\] % \\(2 such rows\\)"):
-        load_dataset(_table_study(tmp_path, frame, target="slip", labels=labels))
+        load_dataset(_table_study(tmp_path, frame, target="slip", labels=labels, out_of_range="error"))
     cfg = _table_study(tmp_path, frame, target="slip", labels=labels, drop_out_of_range=True)
     ds = load_dataset(cfg)
     assert ds.target == "slip_class" and ds.continuous == "slip" and ds.class_edges == (30.0, 60.0)
     assert ds.frame["slip"].tolist() == [10, 29.9, 30, 59, 60, 100]
     assert ds.frame["slip_class"].astype(str).tolist() == ["low", "low", "moderate", "moderate", "high", "high"]
     assert any("dropped 2 of 8 rows" in n for n in ds.notes)
+
+
+@pytest.mark.parametrize(("policy", "slip", "classes"), [
+    ("keep", [-5, 10, 60, 120], ["low", "low", "high", "high"]),
+    ("clip", [0, 10, 60, 100], ["low", "low", "high", "high"]),
+])
+def test_slip_range_policy_keeps_every_row_by_default(tmp_path, policy, slip, classes):
+    frame = pd.DataFrame({"f": np.arange(4.0), "slip": [-5, 10, 60, 120]})
+    labels = {"edges": [30, 60], "names": ["low", "moderate", "high"]}
+    extra = {} if policy == "keep" else {"out_of_range": policy}
+    ds = load_dataset(_table_study(tmp_path, frame, target="slip", labels=labels, **extra))
+    assert ds.frame["slip"].tolist() == slip
+    assert ds.frame["slip_class"].astype(str).tolist() == classes
+    assert any("2 of 4 rows" in n and f"out_of_range: {policy}" in n for n in ds.notes)
+
+
+def test_slip_range_is_declared(tmp_path):
+    frame = pd.DataFrame({"f": np.arange(4.0), "slip": [-5.0, 10, 60, 120]})
+    ds = load_dataset(_table_study(tmp_path, frame, target="slip", task="regression", out_of_range="drop",
+                                   slip_range=[-10, 110]))
+    assert ds.frame["slip"].tolist() == [-5, 10, 60]
+    with pytest.raises(Exception, match="contradicts"):
+        _table_study(tmp_path, frame, target="slip", drop_out_of_range=True, out_of_range="keep")
 
 
 def test_all_rows_out_of_range_is_an_error(tmp_path):

@@ -217,7 +217,7 @@ CASES: list[Case] = [
          R, ("d.csv", "target 'y' is also listed as a feature")),
     Case("csv_regression_text_target", {"s.yaml": table_study(extra=", task: regression"), "d.csv": csv_text()}, R,
          ("d.csv", "column 'y'", "row 1 (line 2)", "the task is regression")),
-    Case("csv_negative_slip_labels", {"s.yaml": table_study(target="slip", extra=", labels: {edges: [30, 60], "
+    Case("csv_negative_slip_labels", {"s.yaml": table_study(target="slip", extra=", out_of_range: error, labels: {edges: [30, 60], "
                                                             "names: [low, moderate, high]}"),
                                       "d.csv": csv_text([(r[0], r[1], v) for r, v in zip(
                                           good_rows(), [10, 20, -5, 40, 50, 45, 70, 80, 90, 15, 35, 65],

@@ -54,7 +54,8 @@ def test_verdict_pvalues_rule_and_times(section):
     tests = _block(sec, Table, "against zero_r").frame
     np.testing.assert_allclose(tests["p_adjusted"], result.tests["p_adjusted"])
     rule = next(b for b in sec.blocks if isinstance(b, Text) and "OneR rule" in b.text)
-    assert result.one_r.rule in rule.text and result.one_r.feature in rule.text
+    assert result.one_r.feature in rule.text and "-> low" in rule.text
+    assert "0.3493956331103909" not in rule.text  # thresholds rounded, not 16 digits
     times = _block(sec, Table, "times").frame.set_index("model")
     assert times.loc["j48", "fit_s_total"] == pytest.approx(result.scores["j48"].fit_seconds.sum())
     assert sec.id == "baselines" and sec.summary

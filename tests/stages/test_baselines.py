@@ -107,14 +107,34 @@ def test_bad_params_give_config_errors(tmp_path):
         STAGE(ctx, BaselinesParams(models=["zero_r"], features=("f3",)))
 
 
-def test_regression_study_is_refused_with_a_clear_error(tmp_path):
+def _regression_context(tmp_path):
     ds = make_toy_dataset()
     reg = Dataset(frame=ds.frame, features=ds.features, target="slip", task="regression",
                   fingerprint=ds.fingerprint, source="toy-regression")
     ctx = make_toy_context(ds, workdir=tmp_path)
-    ctx = type(ctx)(config=ctx.config, dataset=reg, splits=ctx.splits, seed=0, workdir=tmp_path)
-    with pytest.raises(ConfigError, match="needs a classification study"):
-        STAGE(ctx, BaselinesParams(models=["zero_r"]))
+    return type(ctx)(config=ctx.config, dataset=reg, splits=ctx.splits, seed=0, workdir=tmp_path)
+
+
+def test_regression_study_scores_the_mean_and_median_baselines(tmp_path):
+    ctx = _regression_context(tmp_path)
+    res = STAGE(ctx, BaselinesParams())
+    assert list(res.scores)[:2] == ["zero_r_regressor", "median_regressor"]
+    assert res.baseline == "zero_r_regressor" and res.one_r is None
+    assert {"rmse_mean", "mae_mean", "r2_mean"} <= set(res.table.columns)
+    # ZeroR for a numeric class predicts the training fold's mean: check its MAE on every fold by hand.
+    y = ctx.dataset.frame["slip"].to_numpy()
+    expected = [np.mean(np.abs(y[f.test] - y[f.train].mean())) for i, f in enumerate(ctx.splits.folds)
+                if i in res.scores["zero_r_regressor"].fold_ids]
+    np.testing.assert_allclose(res.scores["zero_r_regressor"].metrics["mae"], expected)
+    med = [np.mean(np.abs(y[f.test] - np.median(y[f.train]))) for i, f in enumerate(ctx.splits.folds)
+           if i in res.scores["median_regressor"].fold_ids]
+    np.testing.assert_allclose(res.scores["median_regressor"].metrics["mae"], med)
+    assert set(res.tests["metric"]) == {"rmse", "mae"}
+
+
+def test_regression_study_refuses_a_classifier_with_a_clear_error(tmp_path):
+    with pytest.raises(ConfigError, match="j48 is a classifier; this is a regression study"):
+        STAGE(_regression_context(tmp_path), BaselinesParams(models=["j48"]))
 
 
 def test_default_scores_the_first_repetition_only(tmp_path):

@@ -35,6 +35,7 @@ import numpy as np
 import pandas as pd
 
 from workbench.data.dataset import Dataset
+from workbench.data.slip_range import apply_range_policy
 from workbench.engine.fingerprint import hash_frame, hash_json, library_versions
 from workbench.errors import DataError
 
@@ -195,7 +196,7 @@ def table_dataset(data, *, study_file: str | None, n_folds: int | None = None) -
     from workbench.data.labels import slip_classes
 
     path = resolve_path(data.path, study_file)
-    keep = tuple(c for c in ("run", "t", data.continuous_target) if c)
+    keep = tuple(dict.fromkeys(c for c in (data.group or "run", "t", data.continuous_target) if c))
     discretise = data.labels is not None and data.task == "classification"
     loaded = load_table(
         path,
@@ -204,6 +205,7 @@ def table_dataset(data, *, study_file: str | None, n_folds: int | None = None) -
         task="regression" if discretise else data.task,
         keep=keep,
         n_folds=None if discretise else n_folds,
+        class_order=list(data.classes) if data.classes else None,
     )
     frame = loaded.frame.copy()
     features = tuple(loaded.features)
@@ -212,32 +214,16 @@ def table_dataset(data, *, study_file: str | None, n_folds: int | None = None) -
     edges = None
     target = data.target
     notes = list(loaded.warnings)
+    changed = False
+    if discretise or data.task == "regression":
+        # The declared slip-range policy (workbench.data.slip_range): keep by default, never a
+        # silent drop; every outcome is a note in the report.
+        frame, note = apply_range_policy(frame, data.target, data.range_policy, tuple(data.slip_range),
+                                         source=str(path))
+        changed = data.range_policy in ("clip", "drop") and note is not None
+        if note:
+            notes.append(note)
     if discretise:
-        from workbench.data.cleaning import drop_out_of_range_slip
-
-        # A continuous target cut by slip edges is slip in percent. Outside [0, 100] % it is an
-        # error naming the first bad row, unless the study asks for paper 001's cleaning (drop such
-        # rows and count them) -- never a silent "-5 % is low".
-        values = frame[data.target].to_numpy(dtype=float)
-        bad = np.flatnonzero((values < 0) | (values > 100))
-        if len(bad) and not data.drop_out_of_range:
-            raise DataError(
-                f"value {values[bad[0]]:g} is outside [0, 100] % ({len(bad)} such rows); data.labels cuts a slip "
-                "percentage. Fix the data, or set data.drop_out_of_range: true to drop such rows as paper 001 did "
-                "(the count is reported)",
-                source=str(path),
-                location=f"column '{data.target}', row {bad[0] + 1}",
-            )
-        frame, n_out = drop_out_of_range_slip(frame, column=data.target)
-        if n_out:
-            notes.append(
-                f"cleaning (paper 001): dropped {n_out} of {loaded.n_rows} rows with '{data.target}' outside [0, 100] %"
-            )
-        if frame.empty:
-            raise DataError(
-                f"column '{data.target}': no row has a value in [0, 100] %; data.labels cuts a slip percentage",
-                source=str(path),
-            )
         edges = tuple(float(e) for e in data.labels.edges)
         classes = tuple(data.labels.names)
         values = frame[data.target].to_numpy(dtype=float)
@@ -251,11 +237,11 @@ def table_dataset(data, *, study_file: str | None, n_folds: int | None = None) -
         features=features,
         target=target,
         task=data.task,
-        fingerprint=loaded.fingerprint if not discretise else hash_frame(frame),
+        fingerprint=loaded.fingerprint if not (discretise or changed) else hash_frame(frame),
         source=str(path),
         classes=tuple(classes) if classes else None,
         continuous=continuous,
-        group="run" if "run" in frame else None,
+        group=(data.group or "run") if (data.group or "run") in frame else None,
         time="t" if "t" in frame else None,
         simulated=False,
         class_edges=edges,

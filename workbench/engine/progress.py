@@ -1,17 +1,38 @@
-"""Progress reporting: rich bars on a terminal, nothing in quiet mode (CI)."""
+"""Progress reporting: rich bars on a terminal, heartbeat lines off one, nothing in quiet mode.
+
+The runner announces the study (:meth:`Progress.begin_study`) and each finished stage
+(:meth:`Progress.stage_finished`); stages open tasks (:meth:`Progress.task`) for their fit batches.
+
+* :class:`RichProgress` (terminal): an overall bar across the stages with its ETA, one bar per
+  task; a bar always ends full (a task without a known total gets one when it finishes).
+* :class:`HeartbeatProgress` (a log file, CI, a pipe): one line when a stage starts or ends, and a
+  heartbeat line at least every ``interval`` seconds (default 30) naming what is running, its
+  count and the elapsed time, so a long stage is never minutes of silence.
+* :class:`Progress`: nothing (``--quiet``).
+"""
 
 from __future__ import annotations
 
+import sys
+import threading
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from typing import TextIO
 
 
 class Progress:
-    """No-op reporter (quiet mode); :class:`RichProgress` draws bars."""
+    """No-op reporter (quiet mode); the subclasses draw bars or write heartbeat lines."""
 
     @contextmanager
     def task(self, description: str, total: int | None = None) -> Iterator[Callable[[int], None]]:
         yield lambda n=1: None
+
+    def begin_study(self, study: str, stages: list[str]) -> None:
+        """The runner is about to go through ``stages`` (cached ones included) of ``study``."""
+
+    def stage_finished(self, name: str, *, cached: bool, seconds: float) -> None:
+        """Stage ``name`` is done (loaded from the cache when ``cached``)."""
 
     def log(self, message: str) -> None:
         pass
@@ -20,8 +41,102 @@ class Progress:
         pass
 
 
+def _clock(seconds: float) -> str:
+    seconds = int(round(seconds))
+    h, rest = divmod(seconds, 3600)
+    m, s = divmod(rest, 60)
+    return f"{h}:{m:02d}:{s:02d}" if h else f"{m}:{s:02d}"
+
+
+class HeartbeatProgress(Progress):
+    """Plain lines for a non-terminal: stage start/end and a heartbeat every ``interval`` seconds.
+
+    Parameters
+    ----------
+    stream : file-like, default sys.stderr
+    interval : float, default 30
+        Longest silence, in seconds, while anything is running.
+    """
+
+    def __init__(self, stream: TextIO | None = None, interval: float = 30.0) -> None:
+        self.stream = stream or sys.stderr
+        self.interval = float(interval)
+        self._lock = threading.Lock()
+        self._tasks: dict[int, list] = {}  # id -> [description, done, total, start]
+        self._next = 0
+        self._stages: list[str] = []
+        self._done = 0
+        self._t0 = time.monotonic()
+        self._last = time.monotonic()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._beat, name="workbench-heartbeat", daemon=True)
+        self._thread.start()
+
+    def _write(self, text: str) -> None:
+        with self._lock:
+            self._last = time.monotonic()
+        try:
+            print(f"[{time.strftime('%H:%M:%S')}] {text}", file=self.stream, flush=True)
+        except (OSError, ValueError):  # closed pipe or stream: progress must never fail a run
+            pass
+
+    def _overall(self) -> str:
+        if not self._stages:
+            return ""
+        elapsed = time.monotonic() - self._t0
+        eta = ""
+        if 0 < self._done < len(self._stages):
+            eta = f", ETA {_clock(elapsed / self._done * (len(self._stages) - self._done))}"
+        return f" [overall {self._done}/{len(self._stages)} stages, {_clock(elapsed)} elapsed{eta}]"
+
+    def _beat(self) -> None:
+        while not self._stop.wait(min(1.0, self.interval)):
+            with self._lock:
+                due = time.monotonic() - self._last >= self.interval
+                running = [list(v) for v in self._tasks.values()]
+            if due and running:
+                now = time.monotonic()
+                parts = [f"{d} {n}/{t if t is not None else '?'} ({_clock(now - t0)})" for d, n, t, t0 in running]
+                self._write("running: " + "; ".join(parts) + self._overall())
+
+    @contextmanager
+    def task(self, description, total=None):
+        with self._lock:
+            tid = self._next
+            self._next += 1
+            self._tasks[tid] = [description, 0, total, time.monotonic()]
+        if description.startswith("stage "):
+            self._write(f"{description}: started{self._overall()}")
+
+        def advance(n=1):
+            with self._lock:
+                if tid in self._tasks:
+                    self._tasks[tid][1] += n
+
+        try:
+            yield advance
+        finally:
+            with self._lock:
+                self._tasks.pop(tid, None)
+
+    def begin_study(self, study, stages):
+        self._stages, self._done, self._t0 = list(stages), 0, time.monotonic()
+        self._write(f"study {study}: {len(stages)} stages: {', '.join(stages)}")
+
+    def stage_finished(self, name, *, cached, seconds):
+        self._done += 1
+        self._write(f"stage {name}: {'cached' if cached else f'done in {seconds:.1f} s'}{self._overall()}")
+
+    def log(self, message):
+        self._write(message)
+
+    def close(self):
+        self._stop.set()
+        self._thread.join(timeout=2)
+
+
 class RichProgress(Progress):
-    """One bar per stage and per fit batch, with elapsed and remaining time."""
+    """An overall bar across the stages (with ETA) and one bar per task; bars end full."""
 
     def __init__(self) -> None:
         from rich.console import Console
@@ -42,11 +157,20 @@ class RichProgress(Progress):
             BarColumn(),
             MofNCompleteColumn(),
             TimeElapsedColumn(),
+            TextColumn("ETA"),
             TimeRemainingColumn(),
             console=self.console,
             transient=False,
         )
+        self._overall: int | None = None
         self._bars.start()
+
+    def begin_study(self, study, stages):
+        self._overall = self._bars.add_task(f"[bold]{study}: all stages", total=len(stages))
+
+    def stage_finished(self, name, *, cached, seconds):
+        if self._overall is not None:
+            self._bars.advance(self._overall, 1)
 
     @contextmanager
     def task(self, description, total=None):
@@ -54,8 +178,9 @@ class RichProgress(Progress):
         try:
             yield lambda n=1: self._bars.advance(tid, n)
         finally:
-            if total is not None:
-                self._bars.update(tid, completed=total)
+            done = next(t for t in self._bars.tasks if t.id == tid)
+            final = total if total is not None else max(int(done.completed), 1)
+            self._bars.update(tid, total=final, completed=final)
             self._bars.stop_task(tid)
 
     def log(self, message: str) -> None:

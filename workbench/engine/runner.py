@@ -174,6 +174,7 @@ def run_study(
     records: list[StageRecord] = []
     executor = None
     ctx: RunContext | None = None
+    progress.begin_study(config.name, list(order))
     try:
         for name in order:
             spec = registry[name]
@@ -183,6 +184,7 @@ def run_study(
                 try:
                     results[name] = store.get(key)
                     records.append(StageRecord(name, key, True, time.perf_counter() - t0))
+                    progress.stage_finished(name, cached=True, seconds=records[-1].seconds)
                     continue
                 except KeyError:
                     pass
@@ -204,6 +206,7 @@ def run_study(
             store.put(key, result, {"stage": name, "study": config.name, "seconds": seconds})
             results[name] = result
             records.append(StageRecord(name, key, False, seconds))
+            progress.stage_finished(name, cached=False, seconds=seconds)
     finally:
         if executor is not None:
             executor.close()

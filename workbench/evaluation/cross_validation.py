@@ -184,7 +184,7 @@ def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: d
 
 
 def _assemble(plan: _Plan, outputs: list, dataset, splits: Splits) -> FoldScores:
-    from workbench.stats.metrics import classification_scores, regression_scores
+    from workbench.stats.metrics import UNDEFINED_KAPPA, classification_scores, regression_scores
 
     labels, fold_ids, y_fit = plan.labels, plan.fold_ids, plan.y_fit
     y_true = dataset.y
@@ -199,11 +199,12 @@ def _assemble(plan: _Plan, outputs: list, dataset, splits: Splits) -> FoldScores
             if plan.regressor_on_classes:
                 codes = discretise_codes(pred, dataset.class_edges)
                 oof_value[fold.repeat, fold.test] = pred
-                scores = classification_scores(y_true[fold.test], np.asarray(labels, object)[codes], labels)
+                scores = classification_scores(y_true[fold.test], np.asarray(labels, object)[codes], labels,
+                                               kappa_undefined=UNDEFINED_KAPPA)
                 scores.update(regression_scores(y_fit[fold.test], pred))
             else:
                 codes = _codes(pred, labels)
-                scores = classification_scores(y_true[fold.test], pred, labels)
+                scores = classification_scores(y_true[fold.test], pred, labels, kappa_undefined=UNDEFINED_KAPPA)
             oof[fold.repeat, fold.test] = codes
         else:
             oof_value[fold.repeat, fold.test] = pred

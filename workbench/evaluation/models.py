@@ -12,6 +12,9 @@ estimator through ``set_params``. Defaults follow Weka where paper 001 used Weka
   (Weka's 'a' default). Trained with Adam and early stopping rather than Weka's 500 epochs of
   plain back-propagation, to keep 10x10 CV affordable.
 - ``random_forest``: 100 trees (Weka 3.8's default), all features considered at sqrt(p).
+- ``zero_r_regressor`` / ``median_regressor``: the regression baselines, predicting the training
+  fold's mean (Weka's ZeroR for a numeric class) or median (the MAE-optimal constant):
+  ``sklearn.dummy.DummyRegressor``.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 from sklearn.base import BaseEstimator, clone
+from sklearn.dummy import DummyRegressor
 from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassifier, RandomForestRegressor
 from sklearn.linear_model import LogisticRegression, Ridge
 from sklearn.naive_bayes import GaussianNB
@@ -101,7 +105,9 @@ ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
     "knn": (lambda p, k, s: _scaled(KNeighborsClassifier(n_neighbors=5)), "classification"),
     "logistic": (lambda p, k, s: _scaled(LogisticRegression(max_iter=1000)), "classification"),
     "naive_bayes": (lambda p, k, s: GaussianNB(), "classification"),
-    # regressors (continuous slip)
+    # regressors (continuous slip); the two constant predictors are the regression baselines
+    "zero_r_regressor": (lambda p, k, s: DummyRegressor(strategy="mean"), "regression"),
+    "median_regressor": (lambda p, k, s: DummyRegressor(strategy="median"), "regression"),
     "gpr": (_gpr, "regression"),
     "svr": (lambda p, k, s: _scaled(SVR(kernel="rbf", C=10.0, epsilon=1.0)), "regression"),
     "krr": (_krr, "regression"),
@@ -120,6 +126,10 @@ ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
         "regression",
     ),
 }
+
+
+#: The regression baselines every regression table shows (mean = Weka's ZeroR for a numeric class).
+REGRESSION_BASELINES: tuple[str, ...] = ("zero_r_regressor", "median_regressor")
 
 
 class ModelSpec(BaseModel):

@@ -25,6 +25,8 @@ from typing import Any
 
 from workbench.errors import DataError, UserError
 from workbench.report import html as page
+from workbench.report.adapt import adapt_sections
+from workbench.report.fitted_model import fitted_model_section
 from workbench.report.model import ReportContext, Section, Text
 from workbench.report.sections import find_section
 from workbench.report.sections import header as header_section
@@ -213,7 +215,9 @@ def build_sections(
         section = _stage_section(stage, rc.results.get(stage), rc, fn, strict)
         out.append(section)
         by_stage[stage] = section
-    return out, by_stage
+        if stage == "decision" and (panel := fitted_model_section(rc.results.get(stage), rc)) is not None:
+            out.append(panel)
+    return adapt_sections(out, rc), by_stage
 
 
 def verdict(by_stage: Mapping[str, Section], manifest: dict[str, Any]) -> str:

@@ -18,27 +18,33 @@ Escaping rules (section code passes plain text; this module is the only place HT
 
 from __future__ import annotations
 
-import hashlib
 import html
 import json
 import logging
 import math
 import numbers
-import os
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from importlib import resources
-from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
+from workbench.report.files import PLOTLY_JS_NAME, write_atomic, write_plotly_js  # noqa: F401 - re-exported
 from workbench.report.model import Figure, Section, Table, Text
+from workbench.report.numbers import column_kind, format_number
 
 log = logging.getLogger(__name__)
 
-PLOTLY_JS_NAME = "plotly.min.js"
+OPEN_SECTIONS = frozenset({"summary", "overview", "header", "decision"})
+"""Sections shown open when the page loads (the answer first); the others start folded."""
+TABLE_ROWS = 20
+"""Rows a table shows before its "show all (N rows)" button (the CSS rule caps at the same number)."""
+WIDE_COLUMNS = 10
+"""Above this many columns a table says that it scrolls sideways (report.js also flags any overflow)."""
+MAX_FIGURE_PX = 1600
+"""Tallest figure drawn; a taller one is capped and says so."""
 MAX_REPORT_BYTES = 10 * 1024 * 1024
 """Above this a report page gets a visible note (and a log warning): it loads slowly."""
 
@@ -166,6 +172,8 @@ def render_table(table: Table, table_id: str, filename: str) -> str:
     """
     frame = _table_frame(table.frame)
     columns = _flat_columns(frame)
+    kinds = [column_kind(c, frame.iloc[:, j]) for j, c in enumerate(columns)]
+    capped = len(frame) > TABLE_ROWS
     best: dict[int, float] = {}
     for name in table.highlight_max:
         for j, col in enumerate(columns):
@@ -176,9 +184,16 @@ def render_table(table: Table, table_id: str, filename: str) -> str:
     out = [f'<div class="wb-block wb-table-block"><h3>{esc(table.title)}</h3>']
     out.append(
         f'<div class="wb-tools"><button type="button" class="wb-csv" data-table="{esc(table_id)}" '
-        f'data-filename="{esc(filename)}">Download CSV</button></div>'
+        f'data-filename="{esc(filename)}">Download CSV</button>'
     )
-    out.append(f'<div class="wb-table-wrap"><table class="wb-table wb-sortable" id="{esc(table_id)}">')
+    if capped:
+        out.append(f'<button type="button" class="wb-more" data-table="{esc(table_id)}" aria-expanded="false">'
+                   f'show all ({len(frame)} rows)</button>')
+    out.append("</div>")
+    if len(columns) > WIDE_COLUMNS:
+        out.append(f'<p class="wb-scroll-note">{len(columns)} columns: scroll the table sideways.</p>')
+    cls = "wb-table wb-sortable wb-capped" if capped else "wb-table wb-sortable"
+    out.append(f'<div class="wb-table-wrap"><table class="{cls}" id="{esc(table_id)}">')
     out.append("<thead><tr>")
     for col in columns:
         out.append(f'<th scope="col" tabindex="0" aria-sort="none" data-name="{esc(col)}">{esc(col)}</th>')
@@ -186,7 +201,9 @@ def render_table(table: Table, table_id: str, filename: str) -> str:
     for row in frame.itertuples(index=False, name=None):
         out.append("<tr>")
         for j, v in enumerate(row):
-            text = format_value(v, table.decimals)
+            text = format_number(v, kinds[j], table.decimals)
+            if text is None:
+                text = format_value(v, table.decimals)
             if _is_number(v) and not math.isnan(float(v)):
                 cls = "num best" if j in best and float(v) == best[j] else "num"
                 out.append(f'<td class="{cls}" data-value="{_sort_value(v)}">{esc(text)}</td>')
@@ -198,6 +215,9 @@ def render_table(table: Table, table_id: str, filename: str) -> str:
     out.append("</tbody></table></div>")
     if frame.empty:
         out.append('<p class="wb-caption">(no rows)</p>')
+    elif capped:
+        out.append(f'<p class="wb-caption wb-cap-note">First {TABLE_ROWS} of {len(frame)} rows (in the current sort '
+                   'order); "show all" lists every row, the CSV always holds all of them.</p>')
     if table.caption:
         out.append(f'<p class="wb-caption">{esc(table.caption)}</p>')
     out.append("</div>")
@@ -214,6 +234,12 @@ def render_figure(block: Figure, fig_id: str, filename: str) -> str:
         height = fig.layout.height
     except AttributeError:
         pass
+    caption_extra = ""
+    if height and height > MAX_FIGURE_PX:
+        caption_extra = f" (drawn {MAX_FIGURE_PX} px tall instead of {int(height)} px; zoom in to read it)"
+        height = MAX_FIGURE_PX
+        fig = fig.update_layout(height=height) if hasattr(fig, "update_layout") else fig
+    fig = legend_outside(fig)
     div = pio.to_html(
         fig,
         full_html=False,
@@ -229,12 +255,29 @@ def render_figure(block: Figure, fig_id: str, filename: str) -> str:
         f'data-filename="{esc(filename)}">{fmt.upper()}</button>'
         for fmt in ("png", "svg")
     )
-    caption = f'<p class="wb-caption">{esc(block.caption)}</p>' if block.caption else ""
+    text = (block.caption or "") + caption_extra
+    caption = f'<p class="wb-caption">{esc(text.strip())}</p>' if text.strip() else ""
     return (
         f'<div class="wb-block wb-figure"><h3>{esc(block.title)}</h3>'
         f'<div class="wb-tools">{buttons}</div><div class="wb-plot">{defer_plot(guard_script(div), fig_id)}</div>'
         f"{caption}</div>"
     )
+
+
+def legend_outside(fig: Any) -> Any:
+    """Keep a legend off the data: a figure with a right-hand second y axis gets its legend above the plot.
+
+    Plotly's default legend sits just right of the plot area, where a second y axis (e.g. slip on
+    the right of a time series) draws its ticks; a legend placed explicitly by the section is kept.
+    """
+    layout = getattr(fig, "layout", None)
+    if layout is None or getattr(layout.legend, "x", None) is not None or getattr(layout.legend, "y", None) is not None:
+        return fig
+    right = any(getattr(getattr(layout, name, None), "side", None) == "right"
+                for name in ("yaxis2", "yaxis3", "yaxis4"))
+    if right:
+        fig.update_layout(legend={"orientation": "h", "x": 0, "xanchor": "left", "y": 1.02, "yanchor": "bottom"})
+    return fig
 
 
 def defer_plot(markup: str, fig_id: str) -> str:
@@ -282,10 +325,16 @@ def render_block(block: Any, ids: _Ids, section_id: str, file_prefix: str) -> st
 
 
 def render_section(section: Section, anchor: str, ids: _Ids, file_prefix: str) -> str:
-    """A section: heading and its blocks in order."""
-    parts = [f'<section class="wb-section" id="{esc(anchor)}"><h2>{esc(section.title)}</h2>']
+    """A section: a collapsible ``<details>`` (open for :data:`OPEN_SECTIONS`) with its blocks in order.
+
+    The one-line summary of a closed section stays visible next to its title.
+    """
+    is_open = " open" if section.id in OPEN_SECTIONS else ""
+    line = f'<span class="wb-sum-line">{esc(section.summary)}</span>' if section.summary else ""
+    parts = [f'<section class="wb-section" id="{esc(anchor)}"><details class="wb-fold"{is_open}>'
+             f'<summary><h2>{esc(section.title)}</h2>{line}</summary>']
     parts.extend(render_block(block, ids, section.id, file_prefix) for block in section.blocks)
-    parts.append("</section>")
+    parts.append("</details></section>")
     return "".join(parts)
 
 
@@ -328,6 +377,7 @@ def render_page(
     anchors = [ids.make("sec", s.id) for s in sections]
     nav = "".join(f'<li><a href="#{esc(a)}">{esc(s.title)}</a></li>' for s, a in zip(sections, anchors, strict=True))
     home = f'<a class="wb-home" href="{esc(index_href)}">All studies</a>' if index_href else ""
+    home = '<button type="button" class="wb-fold-all" data-open="false">unfold all</button>' + home
     body = "".join(render_section(s, a, ids, prefix) for s, a in zip(sections, anchors, strict=True))
     banner = (
         '<div class="wb-banner simulated" role="note">SIMULATED DATA: not measurements (see the overview).</div>'
@@ -396,53 +446,3 @@ def render_index_page(rows: Sequence[IndexRow], *, title: str = "Slip workbench 
         f'<nav class="wb-nav"><div class="wb-brand">{esc(title)}</div></nav>'
         f"<main><h1>{esc(title)}</h1>{table}</main><footer>{foot}</footer></body></html>\n"
     )
-
-
-# --------------------------------------------------------------------------- files
-
-
-def _plotly_js_source() -> Path:
-    import plotly
-
-    path = Path(plotly.__file__).parent / "package_data" / PLOTLY_JS_NAME
-    if not path.exists():  # unusual packaging: fall back to the string plotly.offline ships
-        raise FileNotFoundError(path)
-    return path
-
-
-def _file_sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def write_plotly_js(out_root: Path) -> Path:
-    """Write ``out_root/plotly.min.js`` from the installed plotly package, once.
-
-    An existing identical file is left alone (same bytes: nothing to do); a different one (plotly
-    upgraded) is replaced atomically, so a page never sees half a library.
-    """
-    out_root.mkdir(parents=True, exist_ok=True)
-    target = out_root / PLOTLY_JS_NAME
-    try:
-        data = _plotly_js_source().read_bytes()
-    except FileNotFoundError:
-        from plotly.offline import get_plotlyjs
-
-        data = get_plotlyjs().encode("utf-8")
-    if target.exists() and target.stat().st_size == len(data) and _file_sha256(target) == hashlib.sha256(data).hexdigest():
-        return target
-    write_atomic(target, data)
-    return target
-
-
-def write_atomic(path: Path, data: str | bytes) -> None:
-    """Write a file under a temporary name in the same folder, then rename it into place.
-
-    The temporary name is unique per writer (pid and a random part), so two writers of one page
-    (two processes, or two threads of one) never write into the same temporary file.
-    """
-    import uuid
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}-{uuid.uuid4().hex[:8]}")
-    tmp.write_bytes(data.encode("utf-8") if isinstance(data, str) else data)
-    os.replace(tmp, path)

@@ -9,6 +9,10 @@ the same folds, per metric, with Holm's correction over the models of that metri
 The test is two-sided and "above" also needs a positive mean difference, so the verdict is
 slightly conservative compared with a one-sided test at the same ``alpha``.
 
+In a regression study (a continuous target, ``data.task: regression``) the reference is the
+regression ZeroR (the training mean) beside the median predictor; "learnable" means every other
+model has a significantly lower RMSE and MAE than the mean predictor (same test, same correction).
+
 The per-fold :class:`~workbench.evaluation.FoldScores` of every model are kept in the result so
 later stages (significance) reuse them instead of refitting. The OneR rule fitted on the pool
 rows is kept as text (paper 001: "the minimum-error feature used is Motor Torque").
@@ -35,7 +39,7 @@ from workbench.evaluation import (
     cross_validate_many,
     model_label,
 )
-from workbench.evaluation.models import coerce_models
+from workbench.evaluation.models import REGRESSION_BASELINES, coerce_models
 from workbench.stats import HIGHER_IS_BETTER, adjust_pvalues, corrected_ttest
 
 #: Paper 001's line-up (Table I): ZeroR, OneR, MLP, J48, Random Forest, SMO.
@@ -51,8 +55,33 @@ CLASSIFICATION_METRICS: tuple[str, ...] = (
     "macro_f1",
 )
 
+#: The metrics cross_validate reports for a regression study (lower is better except r2).
+REGRESSION_METRICS: tuple[str, ...] = ("rmse", "mae", "r2")
+
 #: Name of the majority-class baseline in the zoo.
 BASELINE = "zero_r"
+
+#: Line-up of a regression study when its models are left at the (classification) default: the two
+#: constant baselines (mean = ZeroR, median), then linear, tree-ensemble and neighbour regressors.
+REGRESSION_MODELS: tuple[str, ...] = (*REGRESSION_BASELINES, "ridge", "random_forest_regressor", "knn_regressor")
+
+
+def regression_params(params: BaselinesParams) -> BaselinesParams:
+    """The params of a regression study: classification defaults replaced by their regression twins.
+
+    Models left at paper 001's (classification) line-up become :data:`REGRESSION_MODELS`; metrics
+    left at the classification defaults become ``rmse, mae, r2`` (tests on ``rmse`` and ``mae``).
+    A classification metric named explicitly stays and is reported as not computed.
+    """
+    default = BaselinesParams()
+    update = {}
+    if params.models == default.models:
+        update["models"] = tuple(ModelSpec(name=m) for m in REGRESSION_MODELS)
+    if params.metrics == default.metrics:
+        update["metrics"] = REGRESSION_METRICS
+    if params.test_metrics == default.test_metrics:
+        update["test_metrics"] = ("rmse", "mae")
+    return params.model_copy(update=update)
 
 
 class BaselinesParams(StageParams):
@@ -199,10 +228,10 @@ def _fit_one_r(spec: ModelSpec, dataset, rows: np.ndarray, features: tuple[str, 
     )
 
 
-def _table(scores: dict[str, FoldScores], metrics: tuple[str, ...]) -> pd.DataFrame:
+def _table(scores: dict[str, FoldScores], metrics: tuple[str, ...], *, regression: bool = False) -> pd.DataFrame:
     rows = []
     for label, fs in scores.items():
-        row = {
+        row = {"model": label} if regression else {
             "model": label,
             "kappa_mean": fs.mean("kappa"),
             "kappa_std": fs.std("kappa"),
@@ -246,19 +275,25 @@ def _tests(scores: dict[str, FoldScores], baseline: str, test_metrics: tuple[str
 def baselines(ctx, params: BaselinesParams) -> BaselinesResult:
     """Score the baseline line-up on the shared folds and test every model against ZeroR."""
     ds = ctx.dataset
-    if ds.task != "classification":
-        raise ConfigError(
-            "stages.baselines: this stage needs a classification study (its verdict is 'better than ZeroR', the "
-            f"majority-class predictor); dataset {ds.source!r} has task {ds.task!r}. A mean-predictor baseline for "
-            "regression studies is not in the model zoo yet; remove 'baselines' from this study or label the target "
-            "into classes (data.labels)."
-        )
+    regression = ds.task != "classification"
+    if regression:
+        params = regression_params(params)
     features = _check_features(params.features, tuple(ds.features))
     specs = list(params.models)
-    added = not any(s.name == BASELINE and not s.params for s in specs)
-    if added:
-        specs.insert(0, ModelSpec(name=BASELINE))
-    baseline = next(model_label(s) for s in specs if s.name == BASELINE and not s.params)
+    reference = REGRESSION_BASELINES[0] if regression else BASELINE
+    required = REGRESSION_BASELINES if regression else (BASELINE,)
+    added = False
+    for pos, name in enumerate(required):
+        if not any(s.name == name and not s.params for s in specs):
+            specs.insert(pos, ModelSpec(name=name))
+            added = True
+    if regression:
+        wrong = [model_label(s) for s in specs if s.task != "regression"]
+        if wrong:
+            raise ConfigError(f"stages.baselines.models: {', '.join(wrong)} {'is a classifier' if len(wrong) == 1 else 'are classifiers'}; "
+                              f"this is a regression study (target {ds.target!r}): use regressors, e.g. "
+                              f"{', '.join(REGRESSION_MODELS)}")
+    baseline = next(model_label(s) for s in specs if s.name == reference and not s.params)
 
     scores: dict[str, FoldScores] = {}
     fold_ids = tuple(
@@ -279,9 +314,10 @@ def baselines(ctx, params: BaselinesParams) -> BaselinesResult:
         if missing:
             raise ConfigError(
                 f"stages.baselines.{key}: metric {missing[0]!r} is not computed for every model of this study; "
-                f"available: {', '.join(m for m in CLASSIFICATION_METRICS if m in computed)}"
+                f"available: {', '.join(m for m in (REGRESSION_METRICS if regression else CLASSIFICATION_METRICS) if m in computed)}"
             )
-    all_metrics = tuple(m for m in CLASSIFICATION_METRICS if m in computed)
+    known = REGRESSION_METRICS if regression else CLASSIFICATION_METRICS
+    all_metrics = tuple(m for m in known if m in computed)
     ratio = ctx.splits.test_train_ratio
     tests = _tests(scores, baseline, params.test_metrics, ratio, params.alpha, params.correction)
     verdicts = {
@@ -289,8 +325,10 @@ def baselines(ctx, params: BaselinesParams) -> BaselinesResult:
     }
     learnable = all(verdicts.values()) if verdicts else None
 
-    one_r_spec = next((s for s in specs if s.name == "one_r"), ModelSpec(name="one_r"))
-    one_r = _fit_one_r(one_r_spec, ds, np.asarray(ctx.splits.pool), features, ctx.seed_for("baselines", "one_r"))
+    one_r = None
+    if not regression:
+        one_r_spec = next((s for s in specs if s.name == "one_r"), ModelSpec(name="one_r"))
+        one_r = _fit_one_r(one_r_spec, ds, np.asarray(ctx.splits.pool), features, ctx.seed_for("baselines", "one_r"))
     return BaselinesResult(
         scores=scores,
         specs={model_label(s): s for s in specs},
@@ -298,7 +336,7 @@ def baselines(ctx, params: BaselinesParams) -> BaselinesResult:
         features=features,
         metrics=tuple(params.metrics),
         test_metrics=tuple(params.test_metrics),
-        table=_table(scores, all_metrics),
+        table=_table(scores, all_metrics, regression=regression),
         tests=tests,
         verdicts=verdicts,
         learnable=learnable,

@@ -301,12 +301,13 @@ def _verdict(best: dict[str, str], n_fitted: dict[str, int]) -> tuple[int, str]:
     )
     if others:
         text += (
-            "Paper 001 (IV.D) concluded from exponential-like IMU features that Gaussian-based learners "
-            "(e.g. naive Bayes with normal likelihoods) will struggle; here that concern applies to "
+            "Learners that assume normal likelihoods (e.g. naive Bayes) can struggle on skewed features (paper 001, "
+            "IV.D, drew this conclusion from exponential-like IMU features); here that concern applies to "
             + ", ".join(others) + "."
         )
     else:
-        text += "The data gives no support to paper 001's concern about non-Gaussian features."
+        text += ("The data gives no support to the concern that skewed features hurt Gaussian-based learners "
+                 "(paper 001's concern).")
     if by_normal_only:
         text += (" Normal was the only family that could be fitted for " + ", ".join(sorted(by_normal_only))
                  + " (values outside the positive families' support).")
@@ -345,7 +346,7 @@ def eda(ctx, params: EdaParams) -> EdaResult:
     splits = ctx.splits
     if params.rows == "dev" and splits.dev is not None and len(splits.dev):
         rows, rows_used = np.asarray(splits.dev), "dev"
-        note = f"Development rows of the '{splits.protocol}' protocol ({len(rows)} rows), as in paper 001."
+        note = f"Development rows of the '{splits.protocol}' protocol ({len(rows)} rows) (as in paper 001)."
     else:
         rows, rows_used = np.arange(ds.n_rows), "all"
         note = (f"All {ds.n_rows} rows" + (f" (the '{splits.protocol}' protocol has no development part)"

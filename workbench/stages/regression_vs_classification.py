@@ -74,6 +74,7 @@ from workbench.stats import (
     mcnemar_test,
     regression_scores,
 )
+from workbench.stats.metrics import UNDEFINED_KAPPA
 
 PROTOCOLS = ("holdout", "repeated_cv", "leave_runs_out")
 PROTOCOL_TITLES = {
@@ -569,7 +570,7 @@ def _regressor_run(label, outputs, splits: Splits, ds, labels, edges, fold_ids) 
         fold = splits.folds[i]
         c = discretise_codes(out["pred"], edges)
         pred_labels = np.asarray(labels, object)[c]
-        scores = classification_scores(y_true[fold.test], pred_labels, labels)
+        scores = classification_scores(y_true[fold.test], pred_labels, labels, kappa_undefined=UNDEFINED_KAPPA)
         scores.update(regression_scores(y_cont[fold.test], out["pred"]))
         for k, v in scores.items():
             metrics.setdefault(k, []).append(float(v))
@@ -766,7 +767,7 @@ def regression_vs_classification(ctx, params: RegressionVsClassificationParams, 
         fold = plan["holdout"][0].folds[0]
         pred_labels = np.asarray(labels, object)[discretise_codes(out["pred"], edges)]
         sc = regression_scores(y_cont[fold.test], out["pred"])
-        cl = classification_scores(ds.y[fold.test], pred_labels, labels)
+        cl = classification_scores(ds.y[fold.test], pred_labels, labels, kappa_undefined=UNDEFINED_KAPPA)
         ab_rows.append({"regressor": label, "subset": " + ".join(subset), "n_features": len(subset),
                         "is_full": subset == features, "is_torque_only": bool(torque) and subset == torque,
                         "mae": sc["mae"], "rmse": sc["rmse"], "r2": sc["r2"], "accuracy": cl["accuracy"],

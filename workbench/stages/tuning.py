@@ -56,6 +56,7 @@ from workbench.evaluation import (
 from workbench.evaluation.cross_validation import discretise_codes
 from workbench.evaluation.models import ZOO
 from workbench.stats import HIGHER_IS_BETTER, classification_scores, corrected_ttest, regression_scores
+from workbench.stats.metrics import UNDEFINED_KAPPA
 
 Choice = str | int | float | bool | None | list[int]
 
@@ -508,10 +509,10 @@ def _inner_score(pred, y_true, y_cont, labels, edges, metric: str) -> float:
     if labels:
         if np.asarray(pred).dtype.kind == "f" and edges is not None and metric not in ("mae", "rmse", "r2"):
             pred = np.asarray(labels, object)[discretise_codes(pred, edges)]
-            return float(classification_scores(y_true, pred, labels)[metric])
+            return float(classification_scores(y_true, pred, labels, kappa_undefined=UNDEFINED_KAPPA)[metric])
         if metric in ("mae", "rmse", "r2"):
             return float(regression_scores(y_cont, pred)[metric])
-        return float(classification_scores(y_true, pred, labels)[metric])
+        return float(classification_scores(y_true, pred, labels, kappa_undefined=UNDEFINED_KAPPA)[metric])
     return float(regression_scores(y_true, pred)[metric])
 
 

@@ -44,6 +44,15 @@ HIGHER_IS_BETTER: dict[str, bool] = {
 
 KappaWeights = Literal["none", "linear", "quadratic"]
 
+#: The workbench's rule for a fold on which kappa is undefined. Kappa's denominator
+#: ``sum w_ij E_ij`` is zero only when truth and prediction are one and the same class (a test fold
+#: holding a single class, e.g. one run of 7 windows all "high", predicted as that class): chance
+#: agreement is already 1, so there is no agreement *beyond chance* to measure. The fold scores 0
+#: (no evidence of agreement beyond chance) for every model that predicts that class, so it adds
+#: nothing to a paired difference between two such models and never a NaN to a mean or a test.
+#: Every stage that scores folds passes this value; the report lists the folds it applied to.
+UNDEFINED_KAPPA: float = 0.0
+
 
 def _check_labels(labels: Sequence) -> tuple[np.ndarray, np.ndarray]:
     lab = np.asarray(labels)

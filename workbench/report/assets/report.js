@@ -74,6 +74,8 @@
   var drawn = {};
   function draw(id) {
     if (drawn[id] || !window.WB_PLOTS || !window.Plotly) return;
+    var host = document.getElementById(id);
+    if (host && host.closest("details:not([open])")) return; // folded: drawn when its section opens
     var entry = window.WB_PLOTS.filter(function (e) { return e[0] === id; })[0];
     if (!entry) return;
     drawn[id] = true;
@@ -107,7 +109,37 @@
       setTimeout(next, 15);
     })();
   }
-  window.addEventListener("load", function () { setTimeout(drawPlots, 0); });
+  window.addEventListener("load", function () { setTimeout(drawPlots, 0); setTimeout(flagWide, 0); });
+
+  /* ---- folded sections: open on navigation; draw their figures and flag wide tables when opened ---- */
+  function openSection(id) {
+    var sec = id && document.getElementById(id);
+    var det = sec && sec.querySelector("details.wb-fold");
+    if (det && !det.open) det.open = true;
+  }
+  window.wbOpenSection = openSection;
+  function flagWide() {
+    document.querySelectorAll(".wb-table-wrap").forEach(function (wrap) {
+      if (wrap.closest("details:not([open])") || wrap.scrollWidth <= wrap.clientWidth + 1) return;
+      var prev = wrap.previousElementSibling;
+      if (prev && prev.classList.contains("wb-scroll-note")) return;
+      var p = document.createElement("p");
+      p.className = "wb-scroll-note";
+      p.textContent = "This table is wider than the page: scroll it sideways.";
+      wrap.parentNode.insertBefore(p, wrap);
+    });
+  }
+  window.wbFlagWide = flagWide;
+  function onToggle(det) {
+    if (!det.open) return;
+    det.querySelectorAll(".plotly-graph-div").forEach(function (gd) {
+      if (!drawn[gd.id]) draw(gd.id); else if (window.Plotly) window.Plotly.Plots.resize(gd);
+    });
+    flagWide();
+  }
+  window.addEventListener("beforeprint", function () {
+    document.querySelectorAll("details.wb-fold").forEach(function (d) { d.open = true; });
+  });
 
   document.addEventListener("DOMContentLoaded", function () {
     drawNear();
@@ -146,10 +178,36 @@
       });
     }
 
+    document.querySelectorAll("details.wb-fold").forEach(function (det) {
+      det.addEventListener("toggle", function () { onToggle(det); });
+    });
+    document.querySelectorAll("button.wb-more").forEach(function (btn) {
+      var label = btn.textContent;
+      btn.addEventListener("click", function () {
+        var table = document.getElementById(btn.getAttribute("data-table"));
+        if (!table) return;
+        var capped = table.classList.toggle("wb-capped");
+        btn.textContent = capped ? label : "show the first 20 rows";
+        btn.setAttribute("aria-expanded", capped ? "false" : "true");
+      });
+    });
+    document.querySelectorAll("button.wb-fold-all").forEach(function (btn) {
+      btn.addEventListener("click", function () {
+        var open = btn.getAttribute("data-open") !== "true";
+        document.querySelectorAll("details.wb-fold").forEach(function (d) { d.open = open; });
+        btn.setAttribute("data-open", open ? "true" : "false");
+        btn.textContent = open ? "fold all" : "unfold all";
+      });
+    });
+
     var links = Array.prototype.slice.call(document.querySelectorAll(".wb-nav ul a"));
     links.forEach(function (a) {
-      a.addEventListener("click", function () { setActive(links, a.getAttribute("href").slice(1)); });
+      a.addEventListener("click", function () {
+        openSection(a.getAttribute("href").slice(1));
+        setActive(links, a.getAttribute("href").slice(1));
+      });
     });
+    if (location.hash) openSection(location.hash.slice(1));
     if ("IntersectionObserver" in window) {
       var visible = {};
       var observer = new IntersectionObserver(function (entries) {

@@ -6,6 +6,8 @@ import pandas as pd
 import plotly.graph_objects as go
 
 from workbench.report.model import Figure, ReportContext, Section, Table, Text
+from workbench.report.one_r_rule import rule_table
+from workbench.report.undefined_metrics import undefined_kappa_note
 from workbench.stages.baselines import BaselinesResult
 
 
@@ -76,9 +78,46 @@ def verdict_text(result: BaselinesResult) -> str:
             f"better than {result.baseline} on {metrics} ({how}).")
 
 
+def regression_frame(result: BaselinesResult) -> pd.DataFrame:
+    """The regression line-up: RMSE, MAE and R^2 (mean and std over the folds), baselines first."""
+    t = result.table
+    out = pd.DataFrame({"model": t["model"]})
+    for m in ("rmse", "mae", "r2"):
+        if f"{m}_mean" in t:
+            out[m] = [f"{a:.3f} ± {b:.3f}" for a, b in zip(t[f"{m}_mean"], t[f"{m}_std"], strict=True)]
+            out[f"{m}_mean"] = t[f"{m}_mean"]
+    out["beats ZeroR"] = [("baseline" if m == result.baseline else "yes" if result.verdicts.get(m) else "no")
+                          for m in t["model"]]
+    return out
+
+
+def regression_info(result: BaselinesResult, rc: ReportContext) -> Section:
+    """The section of a regression study: the mean predictor (ZeroR) and the median are the references."""
+    blocks: list = [Text(verdict_text(result), kind="verdict"),
+                    Table("Regression baselines and models", regression_frame(result),
+                          caption=f"Mean ± std over the {result.n_folds} shared folds; {result.baseline} predicts the "
+                                  "training fold's mean (ZeroR), median_regressor its median; features: "
+                                  f"{', '.join(result.features)}.", decimals=3),
+                    Table(f"Each model against {result.baseline}", tests_frame(result),
+                          caption="mean_diff = mean(model - ZeroR) per fold (lower RMSE/MAE is better); two-sided "
+                                  "corrected resampled t-test; significant = adjusted p < alpha and the model is better."),
+                    Table("Fit and predict times", times_frame(result),
+                          caption="Wall-clock seconds per fold (mean) and over all folds (total).")]
+    best = result.table.sort_values("rmse_mean").iloc[0]
+    zero = result.table.set_index("model").loc[result.baseline]
+    summary = (f"best baseline {best['model']}: RMSE {best['rmse_mean']:.3g} (ZeroR {zero['rmse_mean']:.3g}); "
+               + ("learnable" if result.learnable else "not shown learnable"))
+    return Section(id="baselines", title="Baselines", blocks=tuple(blocks), summary=summary)
+
+
 def info(result: BaselinesResult, rc: ReportContext) -> Section:
     """Tables, figure and text of the baselines stage (nothing is recomputed)."""
+    if "kappa_mean" not in result.table:
+        return regression_info(result, rc)
     blocks: list = [Text(verdict_text(result), kind="verdict")]
+    undefined = undefined_kappa_note(result.scores, rc.splits, rc.dataset)
+    if undefined is not None:
+        blocks.append(undefined)
     if result.baseline_added:
         blocks.append(Text(f"{result.baseline} was not in the model list; it was added as the reference.",
                            kind="note"))
@@ -93,11 +132,17 @@ def info(result: BaselinesResult, rc: ReportContext) -> Section:
                                 "significant = adjusted p < alpha and the model is better.", decimals=6))
     if result.one_r is not None:
         o = result.one_r
-        ranking = ", ".join(f"{f} {a:.3f}" for f, a in sorted(o.attribute_accuracy.items(), key=lambda kv: -kv[1]))
+        ranked = sorted(o.attribute_accuracy.items(), key=lambda kv: -kv[1])
+        ranking = ", ".join(f"{f} {a:.3f}" for f, a in ranked[:5]) + (
+            f" (and {len(ranked) - 5} more)" if len(ranked) > 5 else "")
+        line, intervals = rule_table(o.rule)
         blocks.append(Text(
             f"OneR rule fitted on the {len(rc.splits.pool) if rc.splits is not None else 'pool'} CV rows: the "
-            f"minimum-error attribute is {o.feature} (training accuracy {o.training_accuracy:.3f}; per-attribute "
-            f"training accuracy: {ranking}).\n{o.rule}", kind="note"))
+            f"minimum-error attribute is {o.feature} (training accuracy {o.training_accuracy:.3f}; best "
+            f"per-attribute training accuracies: {ranking}). {line}.", kind="note"))
+        if len(intervals) > 4:
+            blocks.append(Table(f"OneR rule on {o.feature} (merged intervals)", intervals,
+                                caption="Neighbouring buckets of one class merged; thresholds rounded."))
     blocks.append(Table("All metrics", metrics_frame(result), caption="Mean and std over the shared folds.",
                         highlight_max=tuple(f"{m}_mean" for m in result.metrics)))
     blocks.append(Table("Fit and predict times", times_frame(result),

@@ -49,6 +49,21 @@ def _class_counts(rc: ReportContext) -> str:
     return ", ".join(f"{c} ({int(counts.get(c, 0))})" for c in ds.classes)
 
 
+def split_description(protocol: str, group: str | None) -> str:
+    """What the protocol actually used keeps apart, in words (generated from the protocol, never assumed)."""
+    g = group or "run"
+    return {
+        "group_kfold": f"grouped by '{g}': every '{g}' is wholly in the training or the test part of a fold",
+        "leave_runs_out": f"leave one '{g}' out: each fold tests one whole '{g}'",
+        "block_kfold": (f"blocks of '{g}' assigned to stratified folds: blocks of one run can fall in both the "
+                        "training and the test part (runs are not held out)"),
+        "repeated_kfold": "rows assigned to folds at random (neighbouring rows of one run can be split)",
+        "holdout": "a random row-level hold-out, then k-fold on the rest",
+        "repeated_holdout": "independent random row-level hold-outs",
+        "dev_cv_test": "random row-level development / CV / test parts",
+    }.get(protocol, "")
+
+
 def _split_text(manifest: dict[str, Any], rc: ReportContext) -> str:
     sp = rc.splits
     info = manifest.get("splits") or {}
@@ -57,8 +72,9 @@ def _split_text(manifest: dict[str, Any], rc: ReportContext) -> str:
     parts = [f"{protocol}: {n_folds} folds"]
     if sp is not None:
         parts.append(f"{sp.n_repeats} x {sp.n_splits}")
-        if getattr(sp, "grouped", False):
-            parts.append("grouped by run (whole runs held out)")
+        how = split_description(protocol, getattr(getattr(rc.config, "splits", None), "group", None))
+        if how:
+            parts.append(how)
         if getattr(sp, "test", None) is not None:
             parts.append(f"{len(sp.test)} untouched test rows")
         if getattr(sp, "dev", None) is not None:
@@ -96,7 +112,8 @@ def info(manifest: dict[str, Any], rc: ReportContext) -> Section:
         ("Study file", manifest.get("study_file") or ""),
         ("Data source", source),
         ("Rows", str(getattr(ds, "n_rows", None) or data.get("rows", "?"))),
-        ("Features", f"{len(features)}: {', '.join(map(str, features))}"),
+        ("Features", f"{len(features)}: {', '.join(map(str, features[:20]))}"
+                     + (f", ... ({len(features) - 20} more)" if len(features) > 20 else "")),
         ("Target", f"{getattr(ds, 'target', '?')} ({getattr(ds, 'task', '?')})"),
         ("Classes", _class_counts(rc) or ", ".join(map(str, classes)) or "-"),
         ("Seed", str(manifest.get("seed", getattr(config, "seed", "?")))),

@@ -1,4 +1,4 @@
-"""Report section of the protocol_comparison stage: published protocol vs leave-runs-out, with the gap."""
+"""Report section of the protocol_comparison stage: the shared folds vs leave-runs-out, with the gap."""
 
 from __future__ import annotations
 
@@ -11,17 +11,26 @@ from workbench.report.model import Figure, ReportContext, Section, Table, Text
 from workbench.stages.protocol_comparison import ProtocolComparisonResult
 
 _PROTOCOL_NAMES = {
-    "block_kfold": "5 s blocks, stratified k-fold (published protocol)",
     "group_kfold": "grouped k-fold by run (leave runs out)",
     "leave_runs_out": "leave one run out",
 }
 
 
-def protocol_name(protocol: str, group: str | None = None) -> str:
+def protocol_name(protocol: str, group: str | None = None, *, block_s: float | None = None,
+                  published: bool = False) -> str:
+    """The protocol as a reader would name it, from the protocol actually used (block length, group column)."""
+    if protocol == "block_kfold":
+        size = f"{block_s:g} s blocks" if block_s else "blocks"
+        return f"{size}, stratified k-fold" + (" (published protocol)" if published else "")
     name = _PROTOCOL_NAMES.get(protocol, protocol)
-    if group and protocol == "group_kfold" and group != "run":
-        name = f"grouped k-fold by {group}"
+    if group and protocol in ("group_kfold", "leave_runs_out") and group != "run":
+        name = f"grouped k-fold by {group}" if protocol == "group_kfold" else f"leave one {group} out"
     return name
+
+
+def _block_s(rc: ReportContext | None) -> float | None:
+    windows = getattr(getattr(getattr(rc, "config", None), "data", None), "windows", None)
+    return getattr(windows, "block_s", None)
 
 
 def comparison_frame(result: ProtocolComparisonResult) -> pd.DataFrame:
@@ -76,27 +85,45 @@ def summary_text(result: ProtocolComparisonResult) -> str:
     return "; ".join(parts) + "."
 
 
+def _published_caption(result: ProtocolComparisonResult, rc: ReportContext) -> str:
+    """What the published column is, from this study's own data (skipped runs counted from the dataset)."""
+    if not result.table["published_pct"].notna().any():
+        return ""
+    skipped = (getattr(rc.dataset, "extra", None) or {}).get("skipped_runs") or ()
+    gap = (f"; the publication's data include the {len(skipped)} run(s) skipped here (see the overview), so the "
+           "figures are comparable, not identical" if skipped else "")
+    return f"published %: the figure the publication reports for that model{gap}. "
+
+
 def info(result: ProtocolComparisonResult, rc: ReportContext) -> Section:
     """Tables, figure and text of the protocol comparison (nothing is recomputed)."""
+    published = result.published is not None or bool(result.table["published_pct"].notna().any())
+    shared = protocol_name(result.shared_protocol, block_s=_block_s(rc), published=published)
+    leak = ("Blocks of one run land in training and test folds under the shared folds, so they measure partly how "
+            "well a model recognises a run it has seen; " if result.shared_protocol == "block_kfold" else
+            "Rows of one run can land in training and test folds under the shared folds; "
+            if result.shared_protocol in ("repeated_kfold", "holdout", "repeated_holdout", "dev_cv_test") else
+            "Both protocols keep runs apart to a degree; ")
     blocks = [
         Text(
-            f"Pooled out-of-fold accuracy (every test window of every fold, the published metric) under the study's "
-            f"shared folds -- {protocol_name(result.shared_protocol)}, {result.shared_folds} folds -- and under "
+            "Pooled out-of-fold accuracy (every test window of every fold" + (", the published metric" if published
+                                                                            else "") + ") under the study's "
+            f"shared folds -- {shared}, {result.shared_folds} folds -- and under "
             f"{protocol_name(result.honest_protocol, result.group)} ({result.honest_folds} folds over "
-            f"{result.n_groups} groups of '{result.group}'). Blocks of one run land in training and test folds under "
-            "the published protocol, so it measures partly how well a model recognises a run it has seen; the grouped "
-            "protocol tests every window on a model that never saw its run. The gap is the leak."
+            f"{result.n_groups} groups of '{result.group}'). " + leak + "the grouped "
+            "protocol tests every window on a model that never saw its group. The gap is the leak."
         ),
         Text(summary_text(result), kind="verdict"),
         Table("Accuracy under both protocols", comparison_frame(result),
-              caption="published %: from the paper, with the four missing IMU files included (comparable, not "
-                      "identical). Per fold: mean ± std over folds.", decimals=2),
+              caption=_published_caption(result, rc) + "Per fold: mean ± std over folds.", decimals=2),
         Figure("Pooled accuracy by protocol", bars(result)),
         Table("Recall per class (%)", recall_frame(result), decimals=1),
     ]
     if result.published is not None:
+        where = getattr(getattr(rc.config, "data", None), "published", None) if rc.config is not None else None
         blocks.append(Table("Published figures", result.published,
-                            caption="Stored in data/borealtc/published.csv with their source.", decimals=2))
+                            caption=f"Read from {where or 'the study’s published-figures table'} (data.published), "
+                                    "with their source.", decimals=2))
     feats = pd.DataFrame({"model": list(result.features),
                           "features": [", ".join(f) for f in result.features.values()]})
     blocks.append(Table("Features of each model", feats))

@@ -31,9 +31,31 @@ def subset_frame(result: WrapperResult) -> pd.DataFrame:
     return out
 
 
-def subset_figure(result: WrapperResult) -> go.Figure:
-    """Dot plot of the mean score per subset with ± std error bars; best and recommended marked."""
+TOP_SUBSETS = 30
+"""Subsets drawn in the dot plot; the distribution of every subset's score is drawn beside it."""
+
+
+def top_subsets(result: WrapperResult, n: int = TOP_SUBSETS) -> pd.DataFrame:
+    """The ``n`` best-scoring subsets, plus the best and recommended ones wherever they rank."""
     t = result.table
+    m = result.metric
+    order = t.sort_values(f"{m}_mean", ascending=not result.higher_is_better, kind="stable")
+    keep = order.head(n).index.union(t.index[t["is_best"] | t["is_recommended"]])
+    return order.loc[[i for i in order.index if i in keep]]
+
+
+def score_distribution(result: WrapperResult) -> go.Figure:
+    """Histogram of the mean score of every subset scored (the dot plot shows only the top ones)."""
+    m = result.metric
+    fig = go.Figure(go.Histogram(x=result.table[f"{m}_mean"], nbinsx=40, name="subsets"))
+    fig.update_layout(xaxis_title=f"{m} (mean over {result.n_folds} folds)", yaxis_title="subsets", height=320,
+                      showlegend=False)
+    return fig
+
+
+def subset_figure(result: WrapperResult) -> go.Figure:
+    """Dot plot of the mean score of the top subsets with ± std error bars; best and recommended marked."""
+    t = top_subsets(result)
     m = result.metric
     colour = ["best" if b else "recommended" if r else "other" for b, r in zip(t["is_best"], t["is_recommended"],
                                                                             strict=True)]
@@ -90,8 +112,15 @@ def info(result: WrapperResult, rc: ReportContext) -> Section:
                         caption=f"{len(result.table)} subsets ({result.search}); mean ± std over the shared folds; "
                                 "p_vs_best: corrected resampled t-test against the best subset.",
                         highlight_max=(f"{result.metric}_mean",) if result.higher_is_better else ()))
+    n = len(result.table)
+    shown = len(top_subsets(result))
     blocks.append(Figure("Score by subset", subset_figure(result),
-                         caption="Dots: mean over the folds; error bars: ± one standard deviation."))
+                         caption="Dots: mean over the folds; error bars: ± one standard deviation."
+                                 + (f" The {shown} best subsets of {n} (best and recommended always shown); the "
+                                    "distribution of all of them follows." if shown < n else "")))
+    if shown < n:
+        blocks.append(Figure("Score of every subset (distribution)", score_distribution(result),
+                             caption=f"All {n} subsets scored by the search."))
     if len(result.trace):
         blocks.append(Table("SFFS steps", result.trace.copy(),
                             caption="Sequential floating forward selection (Pudil et al. 1994): add / conditional "

@@ -1,0 +1,56 @@
+"""Files of a reports folder: the shared plotly.js (written once) and atomic page writes."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+PLOTLY_JS_NAME = "plotly.min.js"
+
+
+def _plotly_js_source() -> Path:
+    import plotly
+
+    path = Path(plotly.__file__).parent / "package_data" / PLOTLY_JS_NAME
+    if not path.exists():  # unusual packaging: fall back to the string plotly.offline ships
+        raise FileNotFoundError(path)
+    return path
+
+
+def _file_sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def write_plotly_js(out_root: Path) -> Path:
+    """Write ``out_root/plotly.min.js`` from the installed plotly package, once.
+
+    An existing identical file is left alone (same bytes: nothing to do); a different one (plotly
+    upgraded) is replaced atomically, so a page never sees half a library.
+    """
+    out_root.mkdir(parents=True, exist_ok=True)
+    target = out_root / PLOTLY_JS_NAME
+    try:
+        data = _plotly_js_source().read_bytes()
+    except FileNotFoundError:
+        from plotly.offline import get_plotlyjs
+
+        data = get_plotlyjs().encode("utf-8")
+    if target.exists() and target.stat().st_size == len(data) and _file_sha256(target) == hashlib.sha256(data).hexdigest():
+        return target
+    write_atomic(target, data)
+    return target
+
+
+def write_atomic(path: Path, data: str | bytes) -> None:
+    """Write a file under a temporary name in the same folder, then rename it into place.
+
+    The temporary name is unique per writer (pid and a random part), so two writers of one page
+    (two processes, or two threads of one) never write into the same temporary file.
+    """
+    import uuid
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}-{uuid.uuid4().hex[:8]}")
+    tmp.write_bytes(data.encode("utf-8") if isinstance(data, str) else data)
+    os.replace(tmp, path)
