@@ -15,6 +15,7 @@ the key it set, with the flag that overrides it. Choices:
 
 from __future__ import annotations
 
+import json
 import os
 import re
 from datetime import UTC, datetime
@@ -22,6 +23,7 @@ from pathlib import Path
 
 import yaml
 
+from workbench.config import parse_study
 from workbench.data.inspect import DataSummary
 from workbench.errors import UserError
 
@@ -29,7 +31,11 @@ LARGE_TABLE = 50_000
 
 
 def _q(value) -> str:
-    """A YAML scalar or flow sequence (quoted when needed)."""
+    """A YAML scalar or flow sequence, safe inside a flow mapping (strings with YAML syntax are quoted)."""
+    if isinstance(value, str) and (re.search(r"[{}\[\],:#&*!|>'\"%@`]", value) or value != value.strip()):
+        return json.dumps(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_q(v) for v in value) + "]"
     return yaml.safe_dump(value, default_flow_style=True, width=10_000).strip().removesuffix("...").strip()
 
 
@@ -170,6 +176,8 @@ def write_study(summary: DataSummary, out: Path, *, force: bool = False, name: s
     """Write the study file (refusing to overwrite one unless ``force``) and return its path."""
     if out.exists() and not force:
         raise UserError(f"{out} exists; choose another --out or pass --force to overwrite it", source=str(out))
+    text = render_study(summary, study_file=out, name=name)
+    parse_study(yaml.safe_load(text), str(out))  # the file must validate as written (a failure is a bug here)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(render_study(summary, study_file=out, name=name), encoding="utf-8")
+    out.write_text(text, encoding="utf-8")
     return out

@@ -36,7 +36,7 @@ def _block_s(rc: ReportContext | None) -> float | None:
 def comparison_frame(result: ProtocolComparisonResult) -> pd.DataFrame:
     """One row per model: published %, pooled OOF % under both protocols, the gap, fold mean ± std."""
     t = result.table
-    return pd.DataFrame({
+    frame = pd.DataFrame({
         "model": t["model"],
         "features": t["n_features"],
         "published %": t["published_pct"],
@@ -49,6 +49,9 @@ def comparison_frame(result: ProtocolComparisonResult) -> pd.DataFrame:
                                                 zip(t["honest_fold_mean_pct"], t["honest_fold_std_pct"], strict=True)],
         "reproduction − published (points)": t["shared_pct"] - t["published_pct"],
     })
+    if not t["published_pct"].notna().any():  # no published figure for any model: no published columns
+        frame = frame.drop(columns=["published %", "reproduction − published (points)"])
+    return frame
 
 
 def recall_frame(result: ProtocolComparisonResult) -> pd.DataFrame:
