@@ -337,6 +337,8 @@ def main(argv: list[str] | None = None) -> int:
     except WorkbenchError as exc:
         print(f"error: {one_paragraph(str(exc))}", file=sys.stderr)
         return exc.exit_code
+    except BrokenPipeError:  # output piped into `head`: not an error (before OSError, its base class)
+        return 0
     except OSError as exc:
         text = _path_error(exc)
         if text is None:

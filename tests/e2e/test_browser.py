@@ -103,6 +103,11 @@ def test_report_in_chromium(browser, report, tmp_path):
     print(f"report load (navigation start -> load event): {load_ms:.0f} ms")
     assert load_ms < 10_000  # generous: the 2 s target belongs to the benchmark
 
+    # sections other than the overview start folded; "unfold all" opens every one
+    assert page.evaluate("document.querySelectorAll('details.wb-fold:not([open])').length") == 2
+    page.locator("button.wb-fold-all").click()
+    assert page.evaluate("document.querySelectorAll('details.wb-fold:not([open])').length") == 0
+
     # every plot rendered
     n_plots = page.locator(".plotly-graph-div").count()
     assert n_plots == 2

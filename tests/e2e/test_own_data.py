@@ -154,3 +154,28 @@ def test_raw_runs_study_on_other_data_has_no_borealtc_wording(tmp_path, monkeypa
     assert found == [], found
     assert "runs are not held out" in report  # the block protocol described as what it is
     assert "weighted_kappa" not in report  # terrain names have no order: no ordinal metrics
+
+
+def test_list_prints_stage_parameters_and_one_stage_in_detail(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert "params: models=" in out or "params: models" in out
+    assert "`workbench list STAGE`" in out
+    assert main(["list", "baselines"]) == 0
+    out = capsys.readouterr().out
+    assert "stages.baselines.KEY" in out and "alpha" in out and "default 0.05" in out
+    assert "Significance level applied to the Holm-adjusted p-values." in out
+    assert main(["list", "baseline"]) == 2
+    assert "did you mean 'baselines'" in capsys.readouterr().err
+
+
+def test_validate_opens_a_raw_runs_folder(tmp_path, capsys):
+    raw_runs_folder(tmp_path / "logs")
+    study = tmp_path / "s.yaml"
+    assert main(["-q", "init", str(tmp_path / "logs"), "--out", str(study)]) == 0
+    assert main(["validate", str(study)]) == 0
+    out = capsys.readouterr().out
+    assert "grass 3 runs, gravel 3 runs" in out and "stream acc: acc_{run}.csv, ~100 Hz" in out
+    study.write_text(study.read_text().replace("columns: [az, ax]", "columns: [az, axx]"))
+    assert main(["validate", str(study)]) == 2
+    assert "data.streams.acc.columns: no column 'axx' in acc_{run}.csv; did you mean 'ax'?" in capsys.readouterr().err

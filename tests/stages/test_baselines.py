@@ -144,3 +144,23 @@ def test_default_scores_the_first_repetition_only(tmp_path):
     direct = cross_validate("j48", ctx.dataset, ctx.splits, seed=ctx.seed, folds=first)
     assert res.scores["j48"].fold_ids == first == (0, 1, 2)
     np.testing.assert_array_equal(res.scores["j48"].metrics["accuracy"], direct.metrics["accuracy"])
+
+
+def test_an_undefined_score_skips_its_test_and_names_model_metric_and_fold(tmp_path):
+    from workbench.stages.baselines import _tests
+
+    ctx = make_toy_context(workdir=tmp_path)
+    res = STAGE(ctx, BaselinesParams(models=["zero_r", "j48"], repeats=None))
+    scores = dict(res.scores)
+    broken = scores["j48"].metrics["kappa"].copy()
+    broken[4] = np.nan
+    scores["j48"] = type(scores["j48"])(**{**scores["j48"].__dict__, "metrics": {**scores["j48"].metrics,
+                                                                                  "kappa": broken}})
+    tests = _tests(scores, "zero_r", ("accuracy", "kappa"), 0.5, 0.05, "holm", splits=ctx.splits,
+                   groups=ctx.dataset.groups)
+    row = tests.set_index("metric").loc["kappa"]
+    assert np.isnan(row["p"]) and not row["significant"]
+    fold = ctx.splits.folds[4]
+    assert row["undefined"].startswith(f"j48: kappa is not finite on 1 fold(s), first repeat {fold.repeat + 1}, "
+                                       f"fold {fold.fold + 1} (runs ")
+    assert np.isfinite(tests.set_index("metric").loc["accuracy", "p"])

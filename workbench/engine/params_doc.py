@@ -27,7 +27,7 @@ class ParamRow:
 def _numpydoc_entries(doc: str) -> dict[str, str]:
     """``name -> first sentence`` from the Attributes/Parameters section of a numpydoc docstring."""
     out: dict[str, str] = {}
-    lines = textwrap.dedent(doc or "").splitlines()
+    lines = inspect.cleandoc(doc or "").splitlines()
     in_section, name, buf = False, None, []
     for i, line in enumerate(lines):
         nxt = lines[i + 1] if i + 1 < len(lines) else ""

@@ -24,7 +24,7 @@ PAPER_SOURCES = ("simulated_single_wheel", "simulated_rover")
 ORDINAL_METRICS = ("quadratic_weighted_kappa", "weighted_kappa")
 
 _PAREN = re.compile(r"\s*\((?:as (?:in )?)?[^()]*?\bpapers? 00\d\b[^()]*(?:\([^()]*\)[^()]*)*\)", re.I)
-_INLINE = re.compile(r",\s*papers? 00\d[^:;.]*:", re.I)
+_INLINE = re.compile(r",\s*papers? 00\d[^:;]*?:", re.I)
 _SENTENCE_CITE = re.compile(r"\s*\bpaper 00\d'?s?\b[^.;]*\bconcern\b", re.I)
 
 

@@ -248,27 +248,59 @@ def _table(scores: dict[str, FoldScores], metrics: tuple[str, ...], *, regressio
 
 
 def _tests(scores: dict[str, FoldScores], baseline: str, test_metrics: tuple[str, ...], ratio: float,
-           alpha: float, correction: str) -> pd.DataFrame:
+           alpha: float, correction: str, splits=None, groups=None) -> pd.DataFrame:
     others = [label for label in scores if label != baseline]
     frames = []
     for metric in test_metrics:
         higher = HIGHER_IS_BETTER[metric]
         rows = []
         for label in others:
+            bad = _first_undefined(scores, (label, baseline), metric, splits, groups)
+            if bad:
+                # Rule: a test needing a score that is undefined on some fold is not made (p = NaN, not
+                # significant) and says which; the stage finishes and every fit is kept (cached).
+                rows.append({"model": label, "metric": metric, "mean_diff": np.nan, "t": np.nan, "p": np.nan,
+                             "undefined": bad})
+                continue
             res = corrected_ttest(scores[label].metrics[metric], scores[baseline].metrics[metric],
                                   test_train_ratio=ratio)
-            rows.append({"model": label, "metric": metric, "mean_diff": res.mean_diff, "t": res.t, "p": res.p_value})
+            rows.append({"model": label, "metric": metric, "mean_diff": res.mean_diff, "t": res.t, "p": res.p_value,
+                         "undefined": ""})
         if not rows:
             continue
         frame = pd.DataFrame(rows)
         # One family per metric: the models tested against the same baseline on that metric.
-        frame["p_adjusted"] = adjust_pvalues(frame["p"].to_numpy(), correction)
+        frame["p_adjusted"] = np.nan
+        ok = frame["p"].notna().to_numpy()
+        if ok.any():
+            frame.loc[ok, "p_adjusted"] = adjust_pvalues(frame.loc[ok, "p"].to_numpy(), correction)
         better = frame["mean_diff"] > 0 if higher else frame["mean_diff"] < 0
         frame["significant"] = (frame["p_adjusted"] < alpha) & better
         frames.append(frame)
     if not frames:
         return pd.DataFrame(columns=["model", "metric", "mean_diff", "t", "p", "p_adjusted", "significant"])
-    return pd.concat(frames, ignore_index=True)
+    out = pd.concat(frames, ignore_index=True)
+    if not out["undefined"].astype(bool).any():
+        out = out.drop(columns=["undefined"])
+    return out
+
+
+def _first_undefined(scores: dict[str, FoldScores], labels: tuple[str, ...], metric: str, splits=None,
+                     groups=None) -> str:
+    """``"<model>: <metric> is not finite on ... (repeat r, fold k, runs ...)"`` for the first bad fold, else ``""``."""
+    for label in labels:
+        values = np.asarray(scores[label].metrics[metric], dtype=float)
+        bad = np.flatnonzero(~np.isfinite(values))
+        if len(bad):
+            index = scores[label].fold_ids[bad[0]] if scores[label].fold_ids else int(bad[0])
+            where = f"shared fold #{index}"
+            if splits is not None:
+                fold = splits.folds[index]
+                where = f"repeat {fold.repeat + 1}, fold {fold.fold + 1}"
+                if groups is not None:
+                    where += f" (runs {', '.join(sorted({str(g) for g in groups[fold.test]})[:5])})"
+            return f"{label}: {metric} is not finite on {len(bad)} fold(s), first {where}"
+    return ""
 
 
 @stage("baselines", version=2, params=BaselinesParams)
@@ -319,7 +351,8 @@ def baselines(ctx, params: BaselinesParams) -> BaselinesResult:
     known = REGRESSION_METRICS if regression else CLASSIFICATION_METRICS
     all_metrics = tuple(m for m in known if m in computed)
     ratio = ctx.splits.test_train_ratio
-    tests = _tests(scores, baseline, params.test_metrics, ratio, params.alpha, params.correction)
+    tests = _tests(scores, baseline, params.test_metrics, ratio, params.alpha, params.correction,
+                   splits=ctx.splits, groups=ds.groups)
     verdicts = {
         label: bool(tests.loc[tests["model"] == label, "significant"].all()) for label in scores if label != baseline
     }
