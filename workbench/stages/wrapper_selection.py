@@ -237,7 +237,9 @@ class _Evaluator:
                     self.decode,
                 ))
                 where.append((sc, fc))
-        with ctx.progress.task(f"wrapper: {len(todo)} subsets x {len(folds)} folds", total=len(batches)) as advance:
+        # The bar counts batches (several subset x fold fits each): say so, so the count matches its label.
+        with ctx.progress.task(f"wrapper: {len(todo)} subsets x {len(folds)} folds, in {len(batches)} batches",
+                               total=len(batches)) as advance:
             results = ctx.executor.map(fit_batch, batches, on_done=advance)
         outputs: list[list] = [[None] * len(folds) for _ in todo]
         for (sc, fc), res in zip(where, results, strict=True):
