@@ -23,8 +23,10 @@ from workbench.report.build import render_study_report
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 MAX_SECTION_PX = 5_000
-BOREALTC = Path(os.environ.get("WORKBENCH_BOREALTC_DIR") or Path(__file__).resolve().parents[3] / "shared" / "data"
-                / "borealtc")
+BOREALTC = Path(os.environ.get("WORKBENCH_BOREALTC_DIR") or next(
+    (p for p in (Path(__file__).resolve().parents[n] / "shared" / "data" / "borealtc" for n in (3, 4)) if p.is_dir()),
+    Path("../shared/data/borealtc")))
+"""The BorealTC logs: $WORKBENCH_BOREALTC_DIR, else ``shared/data/borealtc`` beside the checkout or its worktree folder."""
 
 
 def reduce_borealtc(raw: dict) -> dict:
@@ -95,7 +97,8 @@ def test_no_section_taller_than_5000_px_and_wide_tables_scroll(study, browser, t
     assert not tall, tall
 
     # a table wider than its box scrolls sideways and says so; nothing is wider than the page unscrolled
-    wide = page.evaluate("""() => Array.from(document.querySelectorAll('.wb-table-wrap')).map(w => ({
+    wide = page.evaluate("""() => Array.from(document.querySelectorAll('.wb-table-wrap'))
+      .filter(w => !w.closest('details:not([open])')).map(w => ({
         id: w.querySelector('table').id, wide: w.scrollWidth > w.clientWidth + 1,
         scrolls: ['auto', 'scroll'].includes(getComputedStyle(w).overflowX),
         noted: !!(w.previousElementSibling && w.previousElementSibling.classList.contains('wb-scroll-note')) }))""")

@@ -25,7 +25,8 @@ def _rc(source: str, published=None, edges=None, simulated=False):
 
 
 def test_paper_studies_keep_their_wording_others_do_not():
-    assert is_paper_study(_rc("simulated_single_wheel").config) and is_paper_study(_rc("raw_runs", "p.csv").config)
+    assert is_paper_study(_rc("simulated_single_wheel").config) and is_paper_study(_rc("simulated_rover").config)
+    assert not is_paper_study(_rc("raw_runs", "published.csv").config)  # BorealTC has its own publication
     assert not is_paper_study(_rc("table").config) and not is_paper_study(_rc("raw_runs").config)
     sec = Section("s", "S (paper 001)", (Text("x (paper 001, IV.D)."),))
     assert adapt_sections([sec], _rc("table"))[0].title == "S"

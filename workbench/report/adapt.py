@@ -4,9 +4,9 @@ Sections are written once for every study; a few of their sentences cite the pap
 procedure the built-in studies reproduce ("(paper 001 Table I layout)"). Applied to every section
 of a page, :func:`adapt_sections`:
 
-* drops the paper citations (parenthesised ``paper 00N ...`` remarks, ``, paper 00N Fig. M:``
-  prefixes, "Paper 00N" title suffixes) unless the study *is* a paper's -- a built-in simulated
-  source, or a study that declares published figures (``data.published``);
+* drops the citations of papers 000-002 (parenthesised ``paper 00N ...`` remarks, ``, paper 00N
+  Fig. M:`` prefixes, "(paper 00N)" title suffixes) unless the study reproduces them (a built-in
+  simulated source);
 * removes the ordinal-metric columns (linear and quadratic weighted kappa) from every table when
   the classes are not ordered -- only slip classes cut by edges (``data.labels``) or the built-in
   slip classes are; terrain names and other labels are not -- and says so once.
@@ -29,11 +29,15 @@ _SENTENCE_CITE = re.compile(r"\s*\bpaper 00\d'?s?\b[^.;]*\bconcern\b", re.I)
 
 
 def is_paper_study(config) -> bool:
-    """True when the study reproduces a publication (a built-in simulated source or declared published figures)."""
+    """True when the study reproduces papers 000-002 (a built-in simulated source: their testbed and rover).
+
+    A study on other data -- a user's table, raw runs, BorealTC with its own publication's figures --
+    gets no "paper 00N" sentence; its own published figures (``data.published``) are shown as such.
+    """
     data = getattr(config, "data", None)
     if data is None:
         return True  # no study to judge by (tests, programmatic use): leave the text alone
-    return getattr(data, "source", None) in PAPER_SOURCES or bool(getattr(data, "published", None))
+    return getattr(data, "source", None) in PAPER_SOURCES
 
 
 def classes_ordered(rc: ReportContext) -> bool:

@@ -45,6 +45,10 @@ WIDE_COLUMNS = 10
 """Above this many columns a table says that it scrolls sideways (report.js also flags any overflow)."""
 MAX_FIGURE_PX = 1600
 """Tallest figure drawn; a taller one is capped and says so."""
+LONG_CELL = 40
+"""Text cells longer than this carry their text as a tooltip too (the CSS cuts them to one line)."""
+SECTION_BUDGET_PX = 3300
+"""Estimated height of an open section's blocks; later blocks fold under "N more tables, figures and notes"."""
 MAX_REPORT_BYTES = 10 * 1024 * 1024
 """Above this a report page gets a visible note (and a log warning): it loads slowly."""
 
@@ -192,7 +196,7 @@ def render_table(table: Table, table_id: str, filename: str) -> str:
     out.append("</div>")
     if len(columns) > WIDE_COLUMNS:
         out.append(f'<p class="wb-scroll-note">{len(columns)} columns: scroll the table sideways.</p>')
-    cls = "wb-table wb-sortable wb-capped" if capped else "wb-table wb-sortable"
+    cls = "wb-table wb-sortable" + (" wb-capped" if capped else "") + (" wb-oneline" if len(columns) >= 3 else "")
     out.append(f'<div class="wb-table-wrap"><table class="{cls}" id="{esc(table_id)}">')
     out.append("<thead><tr>")
     for col in columns:
@@ -209,6 +213,8 @@ def render_table(table: Table, table_id: str, filename: str) -> str:
                 out.append(f'<td class="{cls}" data-value="{_sort_value(v)}">{esc(text)}</td>')
             elif text == "":
                 out.append('<td class="na" data-value=""></td>')
+            elif len(text) > LONG_CELL:
+                out.append(f'<td title="{esc(text)}">{esc(text)}</td>')
             else:
                 out.append(f"<td>{esc(text)}</td>")
         out.append("</tr>")
@@ -333,9 +339,42 @@ def render_section(section: Section, anchor: str, ids: _Ids, file_prefix: str) -
     line = f'<span class="wb-sum-line">{esc(section.summary)}</span>' if section.summary else ""
     parts = [f'<section class="wb-section" id="{esc(anchor)}"><details class="wb-fold"{is_open}>'
              f'<summary><h2>{esc(section.title)}</h2>{line}</summary>']
-    parts.extend(render_block(block, ids, section.id, file_prefix) for block in section.blocks)
+    shown, rest = split_blocks(section.blocks)
+    parts.extend(render_block(block, ids, section.id, file_prefix) for block in shown)
+    if rest:
+        titles = "; ".join(getattr(b, "title", "") for b in rest if getattr(b, "title", ""))
+        parts.append(f'<details class="wb-rest"><summary>{len(rest)} more tables, figures and notes: {esc(titles)}'
+                     "</summary>")
+        parts.extend(render_block(block, ids, section.id, file_prefix) for block in rest)
+        parts.append("</details>")
     parts.append("</details></section>")
     return "".join(parts)
+
+
+def estimate_px(block: Any) -> int:
+    """Rough rendered height of a block at the page's width (to keep an open section under the budget)."""
+    if isinstance(block, Figure):
+        height = getattr(getattr(block.figure, "layout", None), "height", None) or 460
+        return min(int(height), MAX_FIGURE_PX) + 110
+    if isinstance(block, Table):
+        return 34 * min(len(block.frame), TABLE_ROWS) + 150 + (40 if len(block.frame) > TABLE_ROWS else 0)
+    if isinstance(block, Text):
+        return 40 + 24 * (len(block.text) // 140 + block.text.count("\n") + 1)
+    return 200
+
+
+def split_blocks(blocks: Sequence[Any], budget: int = SECTION_BUDGET_PX) -> tuple[list[Any], list[Any]]:
+    """The blocks shown open, in order, while their estimated height fits ``budget``; the rest fold under "more".
+
+    The first block (the section's verdict or lead) is always shown.
+    """
+    total, shown = 0, []
+    for i, block in enumerate(blocks):
+        total += estimate_px(block)
+        if i > 0 and total > budget:
+            return shown, list(blocks[i:])
+        shown.append(block)
+    return shown, []
 
 
 # --------------------------------------------------------------------------- pages

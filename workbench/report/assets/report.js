@@ -138,7 +138,7 @@
     flagWide();
   }
   window.addEventListener("beforeprint", function () {
-    document.querySelectorAll("details.wb-fold").forEach(function (d) { d.open = true; });
+    document.querySelectorAll("details.wb-fold, details.wb-rest").forEach(function (d) { d.open = true; });
   });
 
   document.addEventListener("DOMContentLoaded", function () {
@@ -178,7 +178,7 @@
       });
     }
 
-    document.querySelectorAll("details.wb-fold").forEach(function (det) {
+    document.querySelectorAll("details.wb-fold, details.wb-rest").forEach(function (det) {
       det.addEventListener("toggle", function () { onToggle(det); });
     });
     document.querySelectorAll("button.wb-more").forEach(function (btn) {
