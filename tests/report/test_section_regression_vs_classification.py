@@ -32,7 +32,9 @@ def _table(sec, start):
 def test_leaderboard_numbers_equal_result(section):
     res, sec = section
     t = _table(sec, "Regressors and classifiers").frame
-    assert len(t) == 3 * 3
+    assert len(t) == 3 * 5  # 3 protocols x (ZeroR, median, 2 regressors, 1 classifier)
+    zero = t[(t["protocol"] == "holdout") & (t["model"] == "ZeroR (mean)")].iloc[0]
+    assert zero["mae_mean"] == pytest.approx(res.protocols["holdout"].models["ZeroR (mean)"].mean("mae"))
     row = t[(t["protocol"] == "leave_runs_out") & (t["model"] == "GPR")].iloc[0]
     run = res.protocols["leave_runs_out"].models["GPR"]
     assert row["mae_mean"] == pytest.approx(run.mean("mae"))

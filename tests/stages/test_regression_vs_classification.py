@@ -90,8 +90,10 @@ def test_three_protocols_same_models(result):
     assert res.protocols["leave_runs_out"].source.startswith("in-stage")
     assert res.protocols["holdout"].n_folds == 1 and res.protocols["leave_runs_out"].n_folds == 3
     for pr in res.protocols.values():
-        assert list(pr.models) == ["GPR", "SVR", "KRR", "SVC"]
-        assert pr.table["model"].tolist() == ["GPR", "SVR", "KRR", "SVC"]
+        assert list(pr.models) == ["ZeroR (mean)", "median (baseline)", "GPR", "SVR", "KRR", "SVC"]
+        assert pr.table["model"].tolist() == ["ZeroR (mean)", "median (baseline)", "GPR", "SVR", "KRR", "SVC"]
+        if len(pr.tests):  # the baselines are in every table, never in the paired tests
+            assert not {"ZeroR (mean)", "median (baseline)"} & (set(pr.tests["model_a"]) | set(pr.tests["model_b"]))
 
 
 def test_holdout_uses_study_test_rows_and_metrics_recompute(result):

@@ -86,7 +86,13 @@ def test_sections_render_info(rover_ctx, multi):
     sec = minfo(multi, rc)
     assert sec.id == "multi_output_regression"
     t3 = table3(multi)
-    assert (t3.repetition == "mean").sum() == 2 and len(t3) == 2 * 3 + 2
+    # two models and the two regression baselines (ZeroR = training mean, median), 3 repetitions each
+    assert (t3.repetition == "mean").sum() == 4 and len(t3) == 4 * 3 + 4
+    zero = multi.per_repetition[multi.per_repetition.model == "ZeroR (mean)"]
+    f = rover_ctx.splits.folds[0]
+    y = rover_ctx.dataset.frame[multi.targets[0]].to_numpy()
+    assert zero[f"{multi.targets[0]}_mae"].iloc[0] == pytest.approx(np.mean(np.abs(y[f.test] - y[f.train].mean())))
+    assert not {"ZeroR (mean)", "median (baseline)"} & (set(multi.pairs.model_a) | set(multi.pairs.model_b))
     res = PATHS(rover_ctx, PathValidationParams(), multi_output_regression=multi)
     psec = pinfo(res, rc)
     assert sum(1 for b in psec.blocks if type(b).__name__ == "Figure") == 10

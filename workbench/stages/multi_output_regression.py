@@ -52,6 +52,10 @@ class MultiOutputParams(StageParams):
     alpha: float = Field(0.05, gt=0, lt=1)
     n_examples: int = Field(100, ge=10, le=5000)
 
+    baselines: bool = True
+    """Add the regression baselines (ZeroR: each target's training mean; the median) to the per-repetition
+    and mean tables; they are not in the paired tests or the final fits."""
+
     @field_validator("models", mode="before")
     @classmethod
     def _coerce(cls, v):
@@ -92,6 +96,24 @@ def _fit_full(job):
     return build_model(spec, n_features=X.shape[1], seed=seed).fit(X, Y)
 
 
+#: Labels of the constant baselines in the tables (training mean = ZeroR, training median).
+BASELINE_LABELS = {"ZeroR (mean)": np.mean, "median (baseline)": np.median}
+
+
+def _baseline_rows(Y: np.ndarray, folds, targets) -> list[dict]:
+    """Per repetition and target: MAE and RMSE of predicting the training rows' mean / median."""
+    rows = []
+    for label, stat in BASELINE_LABELS.items():
+        for i, f in enumerate(folds):
+            err = stat(Y[f.train], axis=0)[None, :] - Y[f.test]
+            row = {"model": label, "repetition": i + 1, "fit_seconds": 0.0, "predict_seconds": 0.0}
+            for k, t in enumerate(targets):
+                row[f"{t}_mae"] = float(np.mean(np.abs(err[:, k])))
+                row[f"{t}_rmse"] = float(np.sqrt(np.mean(err[:, k] ** 2)))
+            rows.append(row)
+    return rows
+
+
 @stage("multi_output_regression", version=1, params=MultiOutputParams)
 def multi_output_regression(ctx, params: MultiOutputParams) -> MultiOutputResult:
     """Multi-output slip regression over the repeated hold-outs (paper 002 Table 3)."""
@@ -130,12 +152,14 @@ def multi_output_regression(ctx, params: MultiOutputParams) -> MultiOutputResult
         rows.append(row)
         if i == 0:
             first_preds[labels[m]] = pred
+    if params.baselines:
+        rows += _baseline_rows(Y, folds, targets)
     per_rep = pd.DataFrame(rows)
     metric_cols = [c for c in per_rep.columns if c.endswith(("_mae", "_rmse"))]
     means = per_rep.groupby("model", sort=False)[metric_cols + ["fit_seconds", "predict_seconds"]].mean().reset_index()
 
     ratio = float(np.mean([len(f.test) / len(f.train) for f in folds]))
-    pair_rows = []
+    pair_rows = []  # between the declared models only (the baselines rows are for reference)
     for a in range(len(labels)):
         for b in range(a + 1, len(labels)):
             for t in targets:

@@ -219,6 +219,13 @@ class RegressorSpec(StageParams):
         return {"gpr": "GPR", "svr": "SVR", "krr": "KRR"}.get(self.kind, str(self.estimator).rsplit(".", 1)[-1])
 
 
+#: The regression baselines shown in every protocol's table (``baselines: true``), never in the tests.
+BASELINE_REGRESSORS: tuple[RegressorSpec, ...] = (
+    RegressorSpec(kind="zoo", estimator="zero_r_regressor", label="ZeroR (mean)"),
+    RegressorSpec(kind="zoo", estimator="median_regressor", label="median (baseline)"),
+)
+
+
 def _default_regressors() -> tuple[RegressorSpec, ...]:
     return (RegressorSpec(kind="gpr"), RegressorSpec(kind="svr"), RegressorSpec(kind="krr"))
 
@@ -228,6 +235,9 @@ class RegressionVsClassificationParams(StageParams):
 
     regressors: tuple[RegressorSpec, ...] = Field(default_factory=_default_regressors)
     classifiers: tuple[ModelSpec, ...] = Field(default_factory=lambda: (ModelSpec(name="svm_rbf", label="SVC"),))
+    baselines: bool = True
+    """Add the regression baselines (ZeroR = the training mean, and the median) to every protocol's table.
+    They are scored like the regressors but left out of the paired tests (whose families stay as declared)."""
     kernel: KernelSpec = KernelSpec()
     gpr_exact_threshold: int = Field(2000, ge=0)
     """Above this many training rows GPR takes the fast path (FastGPRegressor.exact_threshold)."""
@@ -281,7 +291,8 @@ class RegressionVsClassificationParams(StageParams):
         for spec in self.classifiers:
             if spec.task != "classification":
                 raise ValueError(f"classifiers: {spec.name!r} is a regressor; list it under 'regressors' (kind: zoo)")
-        labels = [r.display for r in self.regressors] + [model_label(c) for c in self.classifiers]
+        labels = ([r.display for r in self.regressors] + [model_label(c) for c in self.classifiers]
+                  + ([b.display for b in BASELINE_REGRESSORS] if self.baselines else []))
         dup = sorted({x for x in labels if labels.count(x) > 1})
         if dup:
             raise ValueError(f"two models share the label {dup[0]!r}; give one a distinct 'label'")
@@ -702,8 +713,10 @@ def regression_vs_classification(ctx, params: RegressionVsClassificationParams, 
     # All regressor fits of every protocol (and the ablation) in one executor batch: better load balance.
     jobs: list[_RegJob] = []
     index: list[tuple[str, str, int]] = []
+    main_specs = (*(BASELINE_REGRESSORS if params.baselines else ()), *params.regressors)
+    baseline_labels = {b.display for b in BASELINE_REGRESSORS} if params.baselines else set()
     for pname, (splits, _) in plan.items():
-        for spec in params.regressors:
+        for spec in main_specs:
             for i, fold in enumerate(splits.folds):
                 seed = fold_seed(ctx.seed, f"{pname}/{spec.display}", i)
                 jobs.append(_RegJob(spec, params, X, y_cont, fold.train, fold.test, seed, True))
@@ -734,7 +747,7 @@ def regression_vs_classification(ctx, params: RegressionVsClassificationParams, 
     gpr_rows, tune_rows = [], []
     for pname, (splits, source) in plan.items():
         models: dict[str, ModelRun] = {}
-        for spec in params.regressors:
+        for spec in main_specs:
             outs = [o for o, (kind, p, _), j in zip(outputs, index, jobs, strict=True)
                     if kind == "main" and p == pname and j.spec is spec]
             run = _regressor_run(spec.display, outs, splits, ds, labels, edges, range(len(splits.folds)))
@@ -750,7 +763,8 @@ def regression_vs_classification(ctx, params: RegressionVsClassificationParams, 
             with ctx.progress.task(f"regression_vs_classification: {model_label(cspec)} ({pname})",
                                    total=len(splits.folds)):
                 models[model_label(cspec)] = _classifier_run(cspec, splits, ds, labels, ctx)
-        tests, test_kind = _tests(models, splits, ds, labels, params)
+        tests, test_kind = _tests({k: v for k, v in models.items() if k not in baseline_labels}, splits, ds, labels,
+                                  params)
         gpr = next((r.display for r in params.regressors if r.kind == "gpr"), None)
         calib = _calibration(models[gpr], ds, labels, edges, params) if gpr else None
         protocols[pname] = ProtocolResult(

@@ -48,12 +48,13 @@ def examples_figure(result: MultiOutputResult, target: str) -> go.Figure:
 def info(result: MultiOutputResult, rc: ReportContext) -> Section:
     blocks = [
         Text(
-            f"{len(result.per_repetition) // max(len(result.labels), 1)} repeated hold-outs "
+            f"{result.per_repetition['repetition'].nunique()} repeated hold-outs "
             f"(n_test/n_train = {result.test_train_ratio:.3f}); normalisation fitted on each training part only. "
             f"Targets: {', '.join(result.targets)} (percent)."
         ),
-        Table("Mean errors over the repetitions", result.means, "MAE and RMSE in slip percentage points; seconds per fit.",
-              decimals=3),
+        Table("Mean errors over the repetitions", result.means, "MAE and RMSE in slip percentage points; seconds per fit."
+              + (" ZeroR (mean) and median (baseline) predict each target's training mean / median (reference rows, "
+                 "not in the paired tests)." if len(result.means) > len(result.labels) else ""), decimals=3),
         Table("Per repetition (paper 002 Table 3 layout)", table3(result), decimals=3),
         Figure("MAE over the repetitions", boxplots(result, "mae")),
         Figure("RMSE over the repetitions", boxplots(result, "rmse")),
@@ -69,7 +70,7 @@ def info(result: MultiOutputResult, rc: ReportContext) -> Section:
                            if row.significant else
                            f"GA-BP vs BP on {row.target} MAE: not significant (adjusted p = {row.p_adjusted:.3g})")
                 blocks.append(Text(verdict, "verdict"))
-    best = result.means.sort_values(f"{result.targets[0]}_mae").iloc[0]
+    best = result.means[result.means["model"].isin(result.labels)].sort_values(f"{result.targets[0]}_mae").iloc[0]
     summary = f"best {result.targets[0]} MAE: {best['model']} {best[f'{result.targets[0]}_mae']:.2f} %"
     ga = result.pairs[(result.pairs.model_a.isin(["BP", "GA-BP"])) & (result.pairs.model_b.isin(["BP", "GA-BP"]))] \
         if len(result.pairs) else result.pairs
