@@ -1,4 +1,7 @@
-"""OneR on hand-made data sets whose rules are derived by hand (Weka's newNumericRule procedure)."""
+"""OneR on hand-made data sets whose rules are derived by hand (Weka 3.6.14's newNumericRule).
+
+Each case was also run through the real Weka (``OneR -B b -t case.arff``) and printed the same rule.
+"""
 
 import numpy as np
 import pytest
@@ -7,8 +10,8 @@ from workbench.estimators import OneRClassifier
 
 
 def test_two_clean_buckets():
-    # a x6 then b x6, min bucket 6: bucket 1 closes after the 6th a (value 6), next class differs,
-    # so the break point is (6 + 7) / 2.
+    # twelve distinct values, a x6 then b x6, B = 6: the first interval absorbs values until a
+    # has 6 members (value 6); value 7's class differs -> break point (6 + 7) / 2.
     X = np.arange(1, 13, dtype=float)[:, None]
     y = np.array(["a"] * 6 + ["b"] * 6)
     model = OneRClassifier().fit(X, y)
@@ -18,11 +21,10 @@ def test_two_clean_buckets():
 
 
 def test_bucket_growth_and_merge():
-    # y = a a a b a a a a b b, min bucket 3.
-    # bucket 1: a,a,a -> 3 a's at value 3; next is b -> stop. class a, break 3.5
-    # bucket 2: b,a,a,a (3 a's at value 7), next (8) is a -> keep, next (9) is b -> stop: a; same
-    #           class as bucket 1 -> merged, break moves to (8 + 9) / 2 = 8.5
-    # bucket 3: b,b -> data ends: b.  correct = 3 + 4 + 2 = 9
+    # y = a a a b a a a a b b on x = 1..10, B = 3 (one distribution per value).
+    # pass 1: {a:3} (values 1-3; value 4 is b and a already has 3) | values 4-7 absorbed until a
+    #         has 3 -> {b:1, a:3}, value 8 is also a -> absorbed: {a:4, b:1} | {b:2} at the end.
+    # score = 3 + 4 + 2 = 9; pass 2 merges the two a intervals: break (8 + 9) / 2 = 8.5.
     X = np.arange(1, 11, dtype=float)[:, None]
     y = np.array(list("aaabaaaabb"))
     model = OneRClassifier(min_bucket_size=3).fit(X, y)
@@ -33,11 +35,10 @@ def test_bucket_growth_and_merge():
 
 
 def test_ties_are_never_split_and_missing_branch():
-    # values 1,1,1 | 2,2,2 | 3,3 and three missing; min bucket 2.
-    # bucket 1: a,a reach 2 at the 2nd "1"; next class b differs, but its value is tied -> absorb:
-    #           {a:2, b:1} -> a, break (1 + 2) / 2 = 1.5
-    # bucket 2: a,b,b (b reaches 2), then b,b keep the class -> data ends: {a:1, b:4} -> b
-    # missing: {b:2, a:1} -> "?" branch predicts b.  correct = 2 + 4 + 2 = 8 of 11
+    # values 1,1,1 | 2,2,2 | 3,3 and three missing; B = 2. Distributions per value:
+    # 1: {a:2, b:1} -> a, 2: {a:1, b:2} -> b, 3: {b:2} -> b.
+    # pass 1: interval 1 has a:2 >= B and value 2's class differs -> closed; value 3 joins value 2
+    # (same class): {a:1, b:4}. missing {b:2, a:1} -> "?" predicts b. correct = 2 + 4 + 2 = 8 of 11
     X = np.array([1, 1, 1, 2, 2, 2, 3, 3, np.nan, np.nan, np.nan])[:, None]
     y = np.array(list("aababbbbbab"))
     model = OneRClassifier(min_bucket_size=2).fit(X, y)
@@ -45,14 +46,35 @@ def test_ties_are_never_split_and_missing_branch():
     assert model.predict([[1.4999], [1.5], [np.nan]]).tolist() == ["a", "b", "b"]
 
 
-def test_majority_tie_goes_to_the_class_that_closed_the_bucket():
-    # values 1,2,2,2 with classes a,b,a,b; min bucket 2: a reaches 2 at the first tied "2", the
-    # tie group is absorbed -> {a:2, b:2}. Weka keeps a (the closing class) even though
-    # class_order puts b first. One bucket -> "not ?".
+def test_majority_tie_goes_to_the_first_class_in_declared_order():
+    # values 1,2,2,2 with classes a,b,a,b; B = 2, declared order (b, a).
+    # value 1: {a:1} is below B, so it absorbs value 2 {b:2, a:1}: {b:2, a:2}, a tie that the
+    # first class in declared order wins (Utils.maxIndex) -> b.
     X = np.array([1, 2, 2, 2], dtype=float)[:, None]
     y = np.array(list("abab"))
     model = OneRClassifier(min_bucket_size=2, class_order=("b", "a")).fit(X, y)
-    assert str(model.rule_) == "x0:\n\tnot ?\t-> a\n(2/4 instances correct)\n"
+    assert str(model.rule_) == "x0:\n\tnot ?\t-> b\n(2/4 instances correct)\n"
+    sorted_order = OneRClassifier(min_bucket_size=2).fit(X, y)
+    assert str(sorted_order.rule_) == "x0:\n\tnot ?\t-> a\n(2/4 instances correct)\n"
+
+
+def test_a_small_interval_joins_the_next_and_may_take_its_class():
+    # issue 18: x = 1,2,3,4, classes c,c,b,c, declared {a,b,c}, B = 2. Weka 3.6.14 prints
+    # "< 2.5 -> c, >= 2.5 -> b": {c:2} is closed (value 3 is b); {b:1} is below B and absorbs
+    # value 4: {b:1, c:1} -> b (first maximum). correct = 2 + 1 = 3.
+    X = np.array([1, 2, 3, 4], dtype=float)[:, None]
+    y = np.array(list("ccbc"))
+    model = OneRClassifier(min_bucket_size=2, class_order=("a", "b", "c")).fit(X, y)
+    assert str(model.rule_) == "x0:\n\t< 2.5\t-> c\n\t>= 2.5\t-> b\n(3/4 instances correct)\n"
+
+
+def test_one_distinct_value_predicts_the_first_maximum_whatever_the_row_order():
+    # issue 18: x = 1,1,1,1 with classes a,b,a,b declared {a,b}, B = 6: one distribution
+    # {a:2, b:2} -> a (Weka 3.6.14: "not ? -> a"), in any row order.
+    X = np.ones((4, 1))
+    for y in (list("abab"), list("baba"), list("bbaa")):
+        model = OneRClassifier(min_bucket_size=6, class_order=("a", "b")).fit(X, np.array(y))
+        assert str(model.rule_) == "x0:\n\tnot ?\t-> a\n(2/4 instances correct)\n"
 
 
 def test_missing_at_predict_time_without_training_missing_gets_first_class():

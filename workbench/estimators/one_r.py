@@ -5,23 +5,24 @@ References
 R. C. Holte, "Very simple classification rules perform well on most commonly used datasets",
 Machine Learning 11:63-91, 1993 (the 1R algorithm and its minimum bucket size, ``SMALL``).
 
-Weka 3.6 ``OneR.newNumericRule`` / ``OneR.newRule`` / ``OneR.buildClassifier`` — the behaviour
-matched here (checked against Weka 3.6.14 output, see ``tests/fixtures/weka/README.md``):
+Weka 3.6.14 ``OneR.newNumericRule`` / ``OneR.newRule`` / ``OneR.buildClassifier`` (class revision
+9918) — the procedure matched here, checked against the real Weka (``tests/selection/test_weka_*.py``):
 
 1. Instances with a missing value of the attribute are set aside; their class counts form the
    ``?`` branch, whose class is the first most frequent one (no branch if there are none).
-2. The others are sorted by value (stable sort). A bucket is grown one instance at a time until
-   the class of the instance just added has ``min_bucket_size`` members in the bucket (or the data
-   runs out); it then keeps growing while the next instance has that same class, and then while
-   the next value equals the last one (a break point never splits tied values).
-3. The bucket's class is its most frequent class; a tie is won by the class that closed the
-   bucket, otherwise by the first class in order. If the previous bucket's class is also a
-   most-frequent class of this bucket, the two buckets merge (the previous class is kept).
-4. Break points are midpoints between the last value of a bucket and the first of the next;
-   a value ``v`` falls in bucket ``i`` when ``breakpoints[i-1] <= v < breakpoints[i]``.
-5. The rule's score is its number of correctly classified training instances (bucket majorities
-   plus the ``?`` branch majority). The attribute with the highest score wins; ties go to the
-   first attribute.
+2. The rest is sorted by value and one class distribution is built per *distinct* value (so the
+   result does not depend on row order or on how the sort orders ties).
+3. First pass, left to right: the current interval absorbs the next distinct value when both
+   have the same majority class (``Utils.maxIndex``: the first maximum in declared class order)
+   or when the interval's majority count is below ``min_bucket_size`` (``-B``).
+4. The rule's score is the sum of the first-pass intervals' majority counts (plus the ``?``
+   branch majority). Second pass: adjacent intervals with the same majority class merge.
+5. Break points are midpoints ``(a + b) / 2`` between the last value of an interval and the
+   first of the next; a value ``v`` falls in interval ``i`` when
+   ``breakpoints[i-1] <= v < breakpoints[i]``. The attribute with the highest score wins; ties
+   go to the first attribute; an attribute whose values are all missing is skipped.
+
+This differs from Holte's instance-by-instance bucket growth, which older project versions used.
 """
 
 from __future__ import annotations
@@ -118,76 +119,58 @@ class _IndexedRule:
 
 
 def _numeric_rule(x: np.ndarray, y: np.ndarray, n_classes: int, min_bucket_size: int) -> _IndexedRule | None:
-    """Build Weka's OneR rule for one numeric attribute (``None`` if every value is missing).
+    """Build Weka 3.6's OneR rule for one numeric attribute (``None`` if every value is missing).
 
-    ``y`` holds class indices. Runs one Python iteration per bucket (not per instance): the end
-    of each growth phase is found with precomputed occurrence positions, runs and tie groups.
+    ``y`` holds class indices. One Python iteration per first-pass interval: the end of each
+    interval is found on cumulative class counts over the distinct values (see module docstring).
     """
     missing = np.isnan(x)
     missing_counts = np.bincount(y[missing], minlength=n_classes)
-    x_valid = x[~missing]
-    order = np.argsort(x_valid, kind="stable")
-    xs = x_valid[order]
-    ys = y[~missing][order]
-    n = len(xs)
-    if n == 0:
+    if missing.all():
         return None
-
-    # Plain Python lists: the loop below does a few scalar look-ups per bucket, where numpy's
+    # One class distribution per distinct value, in increasing order of value.
+    values, value_index = np.unique(x[~missing], return_inverse=True)
+    n_values = len(values)
+    cells = np.bincount(value_index * n_classes + y[~missing], minlength=n_values * n_classes)
+    dist = cells.reshape(n_values, n_classes)
+    cum = np.zeros((n_values + 1, n_classes), dtype=np.int64)
+    np.cumsum(dist, axis=0, out=cum[1:])
+    # Majority class of each single value (first maximum) and the last index of its run.
+    value_class = dist.argmax(axis=1)
+    change = np.flatnonzero(value_class[1:] != value_class[:-1])
+    run_last = np.repeat(np.append(change, n_values - 1), np.diff(np.concatenate(([-1], change, [n_values - 1]))))
+    # Plain Python lists: the loop does a few scalar look-ups per interval, where numpy's
     # per-call overhead would dominate.
-    one_hot = np.zeros((n + 1, n_classes), dtype=np.int64)
-    np.cumsum(np.eye(n_classes, dtype=np.int64)[ys], axis=0, out=one_hot[1:])
-    cum = [one_hot[:, k].tolist() for k in range(n_classes)]
-    positions = [np.flatnonzero(ys == k).tolist() for k in range(n_classes)]
-    # run_end[p]: first index after the run of equal classes containing p; same for tied values.
-    class_change = np.flatnonzero(ys[1:] != ys[:-1]) + 1
-    value_change = np.flatnonzero(xs[1:] != xs[:-1]) + 1
-    run_end = np.repeat(
-        np.append(class_change, n), np.diff(np.concatenate(([0], class_change, [n])))
-    ).tolist()
-    value_end = np.repeat(
-        np.append(value_change, n), np.diff(np.concatenate(([0], value_change, [n])))
-    ).tolist()
-    ys_list = ys.tolist()
-    xs_list = xs.tolist()
-    m = min_bucket_size
+    cum_t = [cum[:, k].tolist() for k in range(n_classes)]
+    value_class_list = value_class.tolist()
+    run_last_list = run_last.tolist()
     classes = range(n_classes)
 
-    bucket_classes: list[int] = []
-    breakpoints: list[float] = []
-    correct = 0
-    i = 0
-    while i < n:
-        start = i
-        # Growth phase 1: stop after the instance whose class reaches m members in the bucket.
-        stop = n
-        for pos in positions:
-            k = bisect_left(pos, start) + m - 1
-            if k < len(pos) and pos[k] < stop:
-                stop = pos[k]
-        i = stop + 1 if stop < n else n
-        closing = ys_list[i - 1]
-        # Phase 2: keep going while the class stays the same; phase 3: while the value is tied.
-        if i < n and ys_list[i] == closing:
-            i = run_end[i]
-        if i < n and xs_list[i] == xs_list[i - 1]:
-            i = value_end[i - 1]
-        counts = [cum[k][i] - cum[k][start] for k in classes]
-        top = max(counts)
-        best = closing if counts[closing] == top else counts.index(top)
-        merge = False
-        if bucket_classes:
-            previous = bucket_classes[-1]
-            if counts[previous] == top:
-                best = previous
-            merge = best == previous
-        correct += top
-        point = (xs_list[i - 1] + xs_list[i]) / 2 if i < n else np.nan
-        if merge:
-            breakpoints[-1] = point
-        else:
-            bucket_classes.append(best)
-            breakpoints.append(point)
+    # Pass 1: an interval absorbs the next value while its majority count is below B, then
+    # while the next value has the same majority class.
+    ends: list[int] = []
+    start = 0
+    while start < n_values:
+        base = [cum_t[k][start] for k in classes]
+        # first value index at which some class reaches B members inside the interval
+        reach = min(bisect_left(cum_t[k], base[k] + min_bucket_size) for k in classes)
+        last = min(reach - 1, n_values - 1)
+        if last < n_values - 1:
+            counts = [cum_t[k][last + 1] - base[k] for k in classes]
+            if value_class_list[last + 1] == counts.index(max(counts)):
+                last = run_last_list[last + 1]
+        ends.append(last)
+        start = last + 1
+
+    ends_arr = np.asarray(ends, dtype=np.intp)
+    starts_arr = np.concatenate(([0], ends_arr[:-1] + 1))
+    interval_dist = cum[ends_arr + 1] - cum[starts_arr]
+    interval_class = interval_dist.argmax(axis=1)
+    correct = int(interval_dist.max(axis=1).sum())
+    # Pass 2: adjacent intervals with the same majority class merge.
+    keep = np.append(interval_class[1:] != interval_class[:-1], True)
+    boundary = ends_arr[keep][:-1]
+    breakpoints = (values[boundary] + values[boundary + 1]) / 2.0
 
     missing_class = int(np.argmax(missing_counts))
     if missing_counts[missing_class] == 0:
@@ -195,8 +178,8 @@ def _numeric_rule(x: np.ndarray, y: np.ndarray, n_classes: int, min_bucket_size:
     else:
         correct += int(missing_counts[missing_class])
     return _IndexedRule(
-        breakpoints=np.asarray(breakpoints[:-1], dtype=float),
-        bucket_classes=np.asarray(bucket_classes, dtype=np.intp),
+        breakpoints=breakpoints,
+        bucket_classes=interval_class[keep].astype(np.intp),
         missing_class=missing_class,
         n_correct=correct,
     )

@@ -1,8 +1,10 @@
 """Information gain of MDL-discretised attributes, as Weka's ``InfoGainAttributeEval`` computes it.
 
 ``IG(x) = H(class) - H(class | interval of x)`` in bits, where the intervals are the Fayyad-Irani
-MDL discretisation of ``x`` (:func:`workbench.selection.mdl.mdl_cut_points`). An attribute with no
-accepted cut has a single interval and IG 0.
+MDL discretisation of ``x`` (:func:`workbench.selection.mdl.mdl_cut_points`) with *better
+encoding* on: ``InfoGainAttributeEval.buildEvaluator`` calls ``Discretize.setUseBetterEncoding(true)``
+(the stand-alone ``Discretize`` filter defaults to off). An attribute with no accepted cut has a
+single interval and IG 0 (unless missing values form their own interval, below).
 
 Missing values (Weka default, i.e. without ``-M``): the missing instances of class ``j`` are
 distributed over the intervals in proportion to the interval sizes before the entropies are taken
@@ -29,7 +31,7 @@ def info_gain(
     y,
     *,
     missing: Literal["merge", "separate"] = "merge",
-    better_encoding: bool = False,
+    better_encoding: bool = True,
 ) -> float:
     """Information gain (bits) of one attribute after MDL discretisation.
 
@@ -41,8 +43,8 @@ def info_gain(
         Class labels.
     missing : {"merge", "separate"}, default="merge"
         How missing values enter the contingency table (see module docstring).
-    better_encoding : bool, default=False
-        Passed to :func:`mdl_cut_points`.
+    better_encoding : bool, default=True
+        Passed to :func:`mdl_cut_points`; ``True`` is what ``InfoGainAttributeEval`` uses.
 
     Returns
     -------
@@ -80,7 +82,7 @@ def info_gain_ranking(
     feature_names: Sequence[str] | None = None,
     *,
     missing: Literal["merge", "separate"] = "merge",
-    better_encoding: bool = False,
+    better_encoding: bool = True,
 ) -> pd.DataFrame:
     """Rank features by :func:`info_gain` (Weka ``InfoGainAttributeEval`` + ``Ranker``).
 
