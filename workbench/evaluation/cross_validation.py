@@ -75,6 +75,8 @@ class _Job:
     n_classes: int
     decode: np.ndarray | None = None
     """Sorted class labels when ``y_fit`` holds their integer codes (see :func:`_fit_target`)."""
+    classes: tuple[str, ...] | None = None
+    """Declared class order (ZeroR/OneR tie-breaks, see :func:`build_model`)."""
 
 
 def fold_seed(study_seed: int, label: str, fold_index: int) -> int:
@@ -84,7 +86,8 @@ def fold_seed(study_seed: int, label: str, fold_index: int) -> int:
 
 
 def _run_job(job: _Job) -> tuple[np.ndarray, float, float]:
-    est = build_model(job.spec, n_features=job.X.shape[1], n_classes=job.n_classes, seed=job.seed)
+    est = build_model(job.spec, n_features=job.X.shape[1], n_classes=job.n_classes, seed=job.seed,
+                      classes=job.classes)
     rows = training_rows(job.spec, job.train, job.seed)
     t0 = time.perf_counter()
     est.fit(job.X[rows], job.y_fit[rows])
@@ -177,7 +180,7 @@ def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: d
     fold_ids = tuple(range(len(splits.folds))) if folds is None else tuple(folds)
     jobs = [
         _Job(spec, X, fit_y, splits.folds[i].train, splits.folds[i].test, fold_seed(seed, label, i),
-             len(labels or ()), decode)
+             len(labels or ()), decode, labels)
         for i in fold_ids
     ]
     return _Plan(spec, label, feats, labels, regressor_on_classes, y_fit, fold_ids, jobs)
@@ -318,7 +321,8 @@ def fit_predict_holdout(spec: ModelSpec | str, dataset, train: np.ndarray, test:
     X = dataset.frame.loc[:, list(feats)].to_numpy(dtype=np.float64)
     regressor_on_classes = dataset.task == "classification" and spec.task == "regression"
     y_fit = dataset.y_continuous if regressor_on_classes else dataset.y
-    est = build_model(spec, n_features=X.shape[1], n_classes=len(dataset.classes or ()), seed=seed)
+    est = build_model(spec, n_features=X.shape[1], n_classes=len(dataset.classes or ()), seed=seed,
+                      classes=tuple(dataset.classes) if dataset.classes else None)
     rows = training_rows(spec, np.asarray(train), seed)
     t0 = time.perf_counter()
     est.fit(X[rows], y_fit[rows])

@@ -209,9 +209,19 @@ def _set_final(est: BaseEstimator, params: dict[str, Any]) -> BaseEstimator:
     return est
 
 
-def build_model(spec: ModelSpec | str, *, n_features: int, n_classes: int = 0, seed: int = 0) -> BaseEstimator:
-    """A fresh, unfitted estimator for ``spec`` (seeded)."""
+def build_model(spec: ModelSpec | str, *, n_features: int, n_classes: int = 0, seed: int = 0,
+                classes: tuple[str, ...] | None = None) -> BaseEstimator:
+    """A fresh, unfitted estimator for ``spec`` (seeded).
+
+    ``classes`` is the study's declared class order (``Dataset.classes``); estimators with a
+    ``class_order`` parameter (ZeroR, OneR) get it unless the spec sets it, so their ties go to
+    the first class in declared order as in Weka, not to the alphabetically first label.
+    """
     spec = ModelSpec.coerce(spec)
     factory, _ = ZOO[spec.name]
     est = factory(n_features, n_classes, seed)
-    return clone(_set_final(est, dict(spec.params)))
+    params = dict(spec.params)
+    target = est.steps[-1][1] if isinstance(est, Pipeline) else est
+    if classes and "class_order" not in params and "class_order" in target.get_params(deep=False):
+        params["class_order"] = tuple(classes)
+    return clone(_set_final(est, params))

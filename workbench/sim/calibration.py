@@ -60,10 +60,13 @@ def simulator_figures(feature_table: pd.DataFrame, *, seed: int = 0) -> dict[str
 
     idx_tr, idx_te = train_test_split(np.arange(len(y)), test_size=0.3, random_state=seed, stratify=y)
     n_classes = len(np.unique(y))
+    label = feature_table["label"]
+    # ZeroR/OneR ties follow the declared label order (Weka), where the table declares one.
+    declared = tuple(str(c) for c in label.cat.categories) if isinstance(label.dtype, pd.CategoricalDtype) else None
     # The workbench's own zoo definitions (what the studies run), not ad-hoc stand-ins.
     models = {"oner": "one_r", "tree": "j48", "mlp": "mlp"}
     for name, zoo_name in models.items():
-        model = build_model(zoo_name, n_features=len(FEATURES), n_classes=n_classes, seed=seed)
+        model = build_model(zoo_name, n_features=len(FEATURES), n_classes=n_classes, seed=seed, classes=declared)
         pred = model.fit(X[idx_tr], y[idx_tr]).predict(X[idx_te])
         out[f"{name}_accuracy_pct"] = 100.0 * float(np.mean(pred == y[idx_te]))
         out[f"{name}_kappa"] = float(cohen_kappa_score(y[idx_te], pred))

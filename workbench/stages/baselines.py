@@ -187,7 +187,8 @@ def _check_features(requested: tuple[str, ...] | None, available: tuple[str, ...
 
 def _fit_one_r(spec: ModelSpec, dataset, rows: np.ndarray, features: tuple[str, ...], seed: int) -> OneRSummary:
     """Fit OneR on ``rows`` with named columns so the rule prints the feature's name."""
-    est = build_model(spec, n_features=len(features), n_classes=len(dataset.classes or ()), seed=seed)
+    est = build_model(spec, n_features=len(features), n_classes=len(dataset.classes or ()), seed=seed,
+                      classes=tuple(dataset.classes) if dataset.classes else None)
     X = dataset.frame.iloc[rows][list(features)]
     est.fit(X, dataset.y[rows])
     rule = est.rule_

@@ -493,7 +493,8 @@ class _Objective:
         spec = ModelSpec(name=self.family.model, params=params)
         values = []
         for i, (tr, te) in enumerate(self.inner):
-            est = build_model(spec, n_features=self.X.shape[1], n_classes=len(self.labels or ()), seed=self.seed + i)
+            est = build_model(spec, n_features=self.X.shape[1], n_classes=len(self.labels or ()), seed=self.seed + i,
+                              classes=self.labels)
             est.fit(self.X[tr], self.y_fit[tr])
             pred = est.predict(self.X[te])
             values.append(_inner_score(pred, self.y_true[te], self.y_fit[te], self.labels, self.edges, self.metric))

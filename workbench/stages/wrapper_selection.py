@@ -143,6 +143,8 @@ class _Batch:
     """(train rows, test rows, seed) per fold."""
     decode: np.ndarray | None = None
     """Sorted class labels when ``y_fit`` holds their integer codes (see :class:`_Evaluator`)."""
+    classes: tuple[str, ...] | None = None
+    """Declared class order (ZeroR/OneR tie-breaks)."""
 
 
 def fit_batch(batch: _Batch) -> list[list[tuple[np.ndarray, float, float]]]:
@@ -156,7 +158,8 @@ def fit_batch(batch: _Batch) -> list[list[tuple[np.ndarray, float, float]]]:
         Xs = np.ascontiguousarray(batch.X[:, list(cols)])
         per_fold = []
         for train, test, seed in batch.folds:
-            est = build_model(batch.spec, n_features=len(cols), n_classes=batch.n_classes, seed=seed)
+            est = build_model(batch.spec, n_features=len(cols), n_classes=batch.n_classes, seed=seed,
+                              classes=batch.classes)
             t0 = time.perf_counter()
             est.fit(Xs[train], batch.y_fit[train])
             t1 = time.perf_counter()
@@ -212,6 +215,7 @@ class _Evaluator:
             # against direct cross_validate calls in the tests).
             self.decode, self.y_fit = np.unique(self.y_fit, return_inverse=True)
         self.n_classes = len(ds.classes or ())
+        self.classes = tuple(ds.classes) if ds.classes else None
         self.seeds = [fold_seed(ctx.seed, self.label, i) for i in range(len(ctx.splits.folds))]
         self.cache: dict[tuple[str, ...], FoldScores] = {}
         self.n_fits = 0
@@ -234,7 +238,7 @@ class _Evaluator:
                     self.spec, self.X, self.y_fit, self.n_classes,
                     tuple(tuple(col[f] for f in todo[s]) for s in sc),
                     tuple((folds[i].train, folds[i].test, self.seeds[i]) for i in fc),
-                    self.decode,
+                    self.decode, self.classes,
                 ))
                 where.append((sc, fc))
         with ctx.progress.task(f"wrapper: {len(todo)} subsets x {len(folds)} folds", total=len(batches)) as advance:
