@@ -93,8 +93,9 @@ def check_info_gain(outputs: dict[str, str], name: str, missing: str) -> None:
     ranking = info_gain_ranking(t.X, t.y, list(t.features), missing=missing)
     order = golden.ranker_order(outputs[f"{name}|InfoGain{suffix}|ranking"])
     # Identical ranking; where merits tie exactly, either order of the tied attributes is one ranking.
-    ours_by_weka = [dict(zip(ranking.feature, ranking.score, strict=True))[f] for f in order]
-    assert all(a >= b for a, b in zip(ours_by_weka, ours_by_weka[1:])), (order, list(ranking.feature))
+    score = dict(zip(ranking.feature, ranking.score, strict=True))
+    ours_by_weka = [score[f] for f in order]
+    assert all(a >= b for a, b in zip(ours_by_weka[:-1], ours_by_weka[1:], strict=True)), (order, list(ranking.feature))
     assert sorted(order) == sorted(t.features)
 
 

@@ -84,8 +84,12 @@ class Splits:
 
     @property
     def test_train_ratio(self) -> float:
-        """Mean n_test / n_train over the folds (the corrected t-test's correction term)."""
-        return float(np.mean([len(f.test) / len(f.train) for f in self.folds]))
+        """Total test rows / total train rows over the folds (the corrected t-test's correction term).
+
+        Weka's ``PairedCorrectedTTester`` sums both sizes over the paired results before dividing
+        (not the mean of per-fold ratios, which differs when folds are unequal).
+        """
+        return float(sum(len(f.test) for f in self.folds) / sum(len(f.train) for f in self.folds))
 
     @property
     def fingerprint(self) -> str:

@@ -37,6 +37,7 @@ from workbench.evaluation import (
 )
 from workbench.evaluation.models import coerce_models
 from workbench.stats import HIGHER_IS_BETTER, adjust_pvalues, corrected_ttest
+from workbench.stats.significance_rule import is_significant
 
 #: Paper 001's line-up (Table I): ZeroR, OneR, MLP, J48, Random Forest, SMO.
 PAPER_001_MODELS: tuple[str, ...] = ("zero_r", "one_r", "mlp", "j48", "random_forest", "svm")
@@ -145,7 +146,7 @@ class BaselinesResult:
         every computed metric and ``fit_seconds``/``predict_seconds`` (mean per fold).
     tests
         One row per (model, metric): ``model``, ``metric``, ``mean_diff`` (model - ZeroR),
-        ``t``, ``p``, ``p_adjusted``, ``significant`` (adjusted p < alpha and mean_diff > 0).
+        ``t``, ``p``, ``p_adjusted``, ``significant`` (adjusted p <= alpha and mean_diff > 0).
     verdicts
         Model label -> True when the model is significantly above ZeroR on every test metric.
     learnable
@@ -236,7 +237,7 @@ def _tests(scores: dict[str, FoldScores], baseline: str, test_metrics: tuple[str
         # One family per metric: the models tested against the same baseline on that metric.
         frame["p_adjusted"] = adjust_pvalues(frame["p"].to_numpy(), correction)
         better = frame["mean_diff"] > 0 if higher else frame["mean_diff"] < 0
-        frame["significant"] = (frame["p_adjusted"] < alpha) & better
+        frame["significant"] = is_significant(frame["p_adjusted"].to_numpy(), alpha) & better
         frames.append(frame)
     if not frames:
         return pd.DataFrame(columns=["model", "metric", "mean_diff", "t", "p", "p_adjusted", "significant"])

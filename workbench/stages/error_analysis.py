@@ -55,6 +55,7 @@ from workbench.stats import (
     kappa_from_confusion,
     mcnemar_test,
 )
+from workbench.stats.significance_rule import is_significant
 
 
 class ErrorAnalysisParams(StageParams):
@@ -425,7 +426,7 @@ def embedding_comparison(ctx: Any, fs3: FoldScores, params: ErrorAnalysisParams)
     wrong3 = trans["pred_3class"] != trans["true_3class"]
     to_emb = float(np.mean(trans.loc[wrong3, "pred_4class"] == label)) if wrong3.any() else np.nan
     ne_row, ov_row = summary.iloc[0], summary.iloc[1]
-    sig_ne = ne_row["p"] < params.alpha
+    sig_ne = is_significant(ne_row["p"], params.alpha)
     verdict = (
         f"{n_emb} rows are flagged '{params.embedded_column}'. In the 3-class run {wrong3.mean():.1%} of their "
         f"out-of-fold predictions were wrong; of those, {to_emb:.1%} are predicted '{label}' by the 4-class run. "

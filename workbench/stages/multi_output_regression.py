@@ -22,6 +22,7 @@ from workbench.errors import ConfigError
 from workbench.evaluation.cross_validation import fold_seed
 from workbench.evaluation.models import ModelSpec, build_model, coerce_models, model_label
 from workbench.stats import adjust_pvalues, corrected_ttest
+from workbench.stats.significance_rule import is_significant
 
 
 class MultiOutputParams(StageParams):
@@ -151,7 +152,7 @@ def multi_output_regression(ctx, params: MultiOutputParams) -> MultiOutputResult
     pairs = pd.DataFrame(pair_rows, columns=["model_a", "model_b", "target", "mean_diff", "t", "p"])
     if len(pairs):
         pairs["p_adjusted"] = adjust_pvalues(pairs["p"].to_numpy(), "holm")
-        pairs["significant"] = pairs["p_adjusted"] < params.alpha
+        pairs["significant"] = is_significant(pairs["p_adjusted"].to_numpy(), params.alpha)
         pairs["better"] = np.where(
             pairs["significant"], np.where(pairs["mean_diff"] < 0, pairs["model_a"], pairs["model_b"]), None
         )

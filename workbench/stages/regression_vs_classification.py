@@ -74,6 +74,7 @@ from workbench.stats import (
     mcnemar_test,
     regression_scores,
 )
+from workbench.stats.significance_rule import is_significant
 
 PROTOCOLS = ("holdout", "repeated_cv", "leave_runs_out")
 PROTOCOL_TITLES = {
@@ -626,7 +627,7 @@ def _tests(models: dict[str, ModelRun], splits: Splits, ds, labels, params) -> t
                          "t": float(res.statistic), "p": float(res.p_value)})
         frame = pd.DataFrame(rows)
         frame["p_adjusted"] = adjust_pvalues(frame["p"].to_numpy(), params.correction)
-        frame["significant"] = frame["p_adjusted"] < params.alpha
+        frame["significant"] = is_significant(frame["p_adjusted"].to_numpy(), params.alpha)
         frame["winner"] = [(r.model_a if r.mean_diff > 0 else r.model_b) if r.significant and r.mean_diff != 0
                            else None for r in frame.itertuples()]
         return frame, "McNemar (single hold-out test set)"

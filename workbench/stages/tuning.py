@@ -56,6 +56,7 @@ from workbench.evaluation import (
 from workbench.evaluation.cross_validation import discretise_codes
 from workbench.evaluation.models import ZOO
 from workbench.stats import HIGHER_IS_BETTER, classification_scores, corrected_ttest, regression_scores
+from workbench.stats.significance_rule import is_significant
 
 Choice = str | int | float | bool | None | list[int]
 
@@ -450,7 +451,7 @@ def _run_sweep(ctx, sweep: SweepParams, features, metric: str, alpha: float) -> 
         res = corrected_ttest(scores[best_label].metrics[m], scores[default_label].metrics[m],
                               test_train_ratio=ctx.splits.test_train_ratio)
         test[m] = {"mean_diff": res.mean_diff, "t": res.t, "p": res.p_value,
-                   "significant": bool(res.p_value < alpha and res.mean_diff != 0)}
+                   "significant": bool(is_significant(res.p_value, alpha) and res.mean_diff != 0)}
     return SweepResult(
         model=sweep.model, parameter=sweep.parameter, values=tuple(sweep.values), curve=curve, scores=scores,
         metric=metric, best_value=best_value, best_label=best_label, default_value=default_value,

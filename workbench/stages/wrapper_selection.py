@@ -44,6 +44,7 @@ from workbench.evaluation import FoldScores, ModelSpec, build_model, cross_valid
 from workbench.evaluation.cross_validation import fold_seed
 from workbench.stages.filter_selection import FilterResult
 from workbench.stats import HIGHER_IS_BETTER, TTestResult, corrected_ttest
+from workbench.stats.significance_rule import is_significant
 
 
 class WrapperSelectionParams(StageParams):
@@ -380,7 +381,7 @@ def wrapper_selection(
     tests: dict[tuple[str, ...], TTestResult] = {}
     for s in ordered:
         tests[s] = corrected_ttest(best_folds, fs_all[s].metrics[metric], test_train_ratio=ratio)
-    worse = {s: (s != best and tests[s].p_value < params.alpha and sign * tests[s].mean_diff > 0) for s in ordered}
+    worse = {s: (s != best and is_significant(tests[s].p_value, params.alpha) and sign * tests[s].mean_diff > 0) for s in ordered}
     not_worse = [s for s in ordered if not worse[s]]
     recommended = min(not_worse, key=lambda s: (len(s), rank_key[s]))
 

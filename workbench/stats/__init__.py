@@ -24,6 +24,7 @@ from workbench.stats.metrics import (
     scores_from_confusion,
 )
 from workbench.stats.multiple_comparisons import adjust_pvalues, all_pairs
+from workbench.stats.significance_rule import is_significant
 
 __all__ = [
     "HIGHER_IS_BETTER",
@@ -40,6 +41,7 @@ __all__ = [
     "corrected_ttest",
     "five_by_two_f_test",
     "five_by_two_t_test",
+    "is_significant",
     "kappa_from_confusion",
     "mcnemar_from_counts",
     "mcnemar_test",

@@ -27,6 +27,7 @@ from workbench.errors import UserError
 from workbench.stats._checks import as_finite_vector
 from workbench.stats.corrected_ttest import corrected_ttest
 from workbench.stats.multiple_comparisons import PAIR_COLUMNS, Correction, all_pairs
+from workbench.stats.significance_rule import is_significant
 
 WIN, TIE, LOSS = "win", "tie", "loss"
 
@@ -221,7 +222,7 @@ def rank_models(
     False; the first in ``scores`` order on an exact tie). Every other model is tested against
     it with ``test``; those ``m - 1`` p-values are adjusted as one family with ``correction``.
     The *best group* is the best model plus every model whose adjusted p-value against it is
-    ``>= alpha``. Being in the group means "no evidence of a difference at this level", not
+    ``> alpha`` (not significant: Weka's ``p <= alpha`` boundary). Being in the group means "no evidence of a difference at this level", not
     "equivalent": with few folds many models land in it.
 
     With ``letters=True`` a compact letter display [Piepho2004]_ is added, built from
@@ -272,7 +273,7 @@ def rank_models(
             "p_vs_best": p_vs_best[order],
         }
     )
-    table["in_best_group"] = table["p_vs_best"].isna() | (table["p_vs_best"] >= alpha)
+    table["in_best_group"] = table["p_vs_best"].isna() | ~is_significant(table["p_vs_best"].to_numpy(), alpha)
     table.loc[best, "in_best_group"] = True
     table["in_best_group"] = table["in_best_group"].astype(bool)
     table.index.name = "model"

@@ -22,6 +22,7 @@ from statsmodels.stats.multitest import multipletests
 from workbench.errors import UserError
 from workbench.stats._checks import as_finite_vector, check_alpha
 from workbench.stats.corrected_ttest import corrected_ttest
+from workbench.stats.significance_rule import is_significant
 
 Correction = Literal["holm", "bonferroni", "bh", "none"]
 
@@ -114,7 +115,7 @@ def all_pairs(
         One row per pair, in the order of ``scores`` (``model_a`` before ``model_b``; with a
         baseline, ``model_a`` is the baseline). Columns: ``model_a``, ``model_b``,
         ``mean_diff`` (mean of ``a - b``), ``t`` (the test statistic: t, or F for the 5x2cv
-        F-test), ``p``, ``p_adjusted``, ``significant`` (``p_adjusted < alpha``), ``winner``
+        F-test), ``p``, ``p_adjusted``, ``significant`` (``p_adjusted <= alpha``, Weka's boundary), ``winner``
         (name of the better model when significant, else ``None``).
     """
     level = check_alpha(alpha)
@@ -155,7 +156,7 @@ def all_pairs(
 
     frame = pd.DataFrame(rows, columns=PAIR_COLUMNS[:5])
     frame["p_adjusted"] = adjust_pvalues(frame["p"].to_numpy(), correction)
-    frame["significant"] = frame["p_adjusted"] < level
+    frame["significant"] = is_significant(frame["p_adjusted"].to_numpy(), level)
     a_better = (frame["mean_diff"] > 0) == higher_is_better
     winner = np.where(a_better, frame["model_a"], frame["model_b"]).astype(object)
     winner[~frame["significant"].to_numpy() | (frame["mean_diff"].to_numpy() == 0)] = None

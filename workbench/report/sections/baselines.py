@@ -90,7 +90,7 @@ def info(result: BaselinesResult, rc: ReportContext) -> Section:
                          caption="Bars: mean over the shared folds; error bars: ± one standard deviation."))
     blocks.append(Table(f"Each model against {result.baseline}", tests_frame(result),
                         caption="mean_diff = mean(model - ZeroR) per fold; two-sided corrected resampled t-test; "
-                                "significant = adjusted p < alpha and the model is better.", decimals=6))
+                                "significant = adjusted p <= alpha and the model is better.", decimals=6))
     if result.one_r is not None:
         o = result.one_r
         ranking = ", ".join(f"{f} {a:.3f}" for f, a in sorted(o.attribute_accuracy.items(), key=lambda kv: -kv[1]))
