@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 STUDIES ?= $(wildcard pipelines/*.yaml)
 PYTEST_ARGS ?=
 
-.PHONY: setup report test test-fast bench lint clean browser
+.PHONY: setup report test test-fast bench lint clean browser weka
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -24,10 +24,19 @@ browser:
 	      || echo "chromium could not be installed; browser tests will skip"; \
 	  else echo "not root or no apt-get: browser tests will skip"; fi; }
 
+# Debian's weka (Weka 3.6.14) and a JDK for the live Weka parity suite (tests/selection/test_weka_live.py);
+# without them that suite skips with a reason and the fixture suite (committed Weka outputs) still runs.
+weka:
+	@{ command -v java >/dev/null 2>&1 && command -v javac >/dev/null 2>&1 && [ -f /usr/share/java/weka.jar ]; } || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq weka default-jdk-headless >/dev/null) \
+	      || echo "weka could not be installed; live Weka parity tests will skip (fixture tests still run)"; \
+	  else echo "not root or no apt-get: live Weka parity tests will skip (fixture tests still run)"; fi; }
+
 report: setup
 	$(PY) -m workbench run-all $(STUDIES) --out reports
 
-test: setup browser
+test: setup browser weka
 	$(PY) -m pytest $(PYTEST_ARGS)
 
 test-fast: setup

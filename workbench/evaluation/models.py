@@ -4,8 +4,10 @@ A study names a model by a string (``j48``) or a mapping
 ``{name: j48, label: "J48 leaf 3", params: {min_samples_leaf: 3}}``; ``params`` go to the final
 estimator through ``set_params``. Defaults follow Weka where paper 001 used Weka:
 
-- ``j48``: C4.5-like tree: entropy criterion, at least 2 instances per leaf (Weka's -M 2).
-  scikit-learn's CART has no C4.5 pruning, so it is an approximation of J48, not J48.
+- ``j48``: an **entropy tree (J48 stand-in)**: scikit-learn's CART with the entropy criterion and
+  at least 2 instances per leaf (Weka's -M 2). It is *not* Weka's J48: no gain ratio, no C4.5
+  error-based pruning (confidence 0.25), no subtree raising, binary splits only. The zoo key stays
+  ``j48`` so study files keep working; reports say what it is (:data:`STAND_INS`).
 - ``svm`` (SMO-like): Weka's SMO default is a linear (degree-1 polynomial) kernel, C = 1, on
   attributes normalised to [0, 1], pairwise multi-class: SVC(kernel="linear") after MinMaxScaler.
 - ``mlp``: one hidden layer of (n_features + n_classes) / 2 sigmoid units on standardised inputs
@@ -120,6 +122,19 @@ ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
         "regression",
     ),
 }
+
+
+#: Zoo names that stand in for a Weka learner they do not reproduce: what reports call them.
+STAND_INS: dict[str, str] = {
+    "j48": "entropy tree (J48 stand-in): scikit-learn CART, entropy criterion, >= 2 rows per leaf; "
+           "not Weka's J48 (no gain ratio, no C4.5 pruning or subtree raising)",
+}
+
+
+def stand_in_note(specs) -> str:
+    """One sentence naming the stand-ins among ``specs`` (empty when there are none)."""
+    names = sorted({ModelSpec.coerce(s).name for s in specs} & set(STAND_INS))
+    return " ".join(f"'{n}' is an {STAND_INS[n]}." for n in names)
 
 
 class ModelSpec(BaseModel):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pandas as pd
 import plotly.graph_objects as go
 
+from workbench.evaluation.models import stand_in_note
 from workbench.report.model import Figure, ReportContext, Section, Table, Text
 from workbench.stages.baselines import BaselinesResult
 
@@ -86,6 +87,8 @@ def info(result: BaselinesResult, rc: ReportContext) -> Section:
         "Learning model selection (paper 001 Table I layout)", table_one(result),
         caption=f"Mean ± std over the {result.n_folds} shared folds; features: {', '.join(result.features)}.",
         highlight_max=("kappa_mean", "pct_correct_mean")))
+    if stand_ins := stand_in_note(fs.spec for fs in result.scores.values()):
+        blocks.append(Text(stand_ins, kind="note"))
     blocks.append(Figure("Kappa and accuracy by model", bars(result),
                          caption="Bars: mean over the shared folds; error bars: ± one standard deviation."))
     blocks.append(Table(f"Each model against {result.baseline}", tests_frame(result),
