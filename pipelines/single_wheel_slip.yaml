@@ -4,7 +4,7 @@ description: >
   Model selection for slip classes (low < 30 %, moderate 30-60 %, high >= 60 %) from absolute
   torque and sliding variances of IMU accel-x, pitch rate and accel-z (paper 000 eqs. 23-26),
   following paper 001: EDA, ZeroR/OneR and default-model baselines, filter and wrapper feature
-  selection, J48 minimum-leaf tuning and an Optuna search, paired significance tests, a decision
+  selection, minimum-leaf tuning of the entropy tree (J48 stand-in) and an Optuna search, paired significance tests, a decision
   with a final test-set evaluation, and error analysis with a 4-class embedding variant.
 seed: 0
 data:

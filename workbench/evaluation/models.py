@@ -1,7 +1,7 @@
 """The model zoo: short names for the estimators the studies compare, with paper-faithful defaults.
 
 A study names a model by a string (``j48``) or a mapping
-``{name: j48, label: "J48 leaf 3", params: {min_samples_leaf: 3}}``; ``params`` go to the final
+``{name: j48, label: "entropy tree leaf 3", params: {min_samples_leaf: 3}}``; ``params`` go to the final
 estimator through ``set_params``. Defaults follow Weka where paper 001 used Weka:
 
 - ``j48``: an **entropy tree (J48 stand-in)**: scikit-learn's CART with the entropy criterion and

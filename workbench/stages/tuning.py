@@ -1,7 +1,7 @@
 """Tuning: a one-parameter sweep (paper 001, V.B.2, Figs 2-3) and an Optuna search per model family.
 
-1. **Sweep.** One estimator parameter over a list of values (default: J48's minimum leaf size
-   1..10, as paper 001), each value scored on the study's shared folds with
+1. **Sweep.** One estimator parameter over a list of values (default: the minimum leaf size of
+   ``j48``, the entropy-tree J48 stand-in, 1..10, as paper 001), each value scored on the study's shared folds with
    :func:`~workbench.evaluation.cross_validate`. The best value is tested against the
    estimator's default with the corrected resampled t-test; paper 001 kept the default
    because the difference was not significant.
@@ -217,7 +217,7 @@ class TuningParams(StageParams):
     sweep
         The one-parameter sweep (``null`` to skip).
     search
-        Family name -> Optuna search (``{}`` to skip). Default: J48 with 100 trials.
+        Family name -> Optuna search (``{}`` to skip). Default: ``j48`` (entropy tree, J48 stand-in) with 100 trials.
     inner_folds
         k of the inner stratified k-fold the Optuna objective averages over.
     objective

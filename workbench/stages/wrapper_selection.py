@@ -1,6 +1,6 @@
 """Wrapper feature selection (Sarkar 2017, V.B.1 "Wrapper Method"; Gonzalez et al., Fig. 6).
 
-Feature subsets are scored by the study's model (J48 by default, as paper 001) on the study's
+Feature subsets are scored by the study's model (``j48``, the entropy-tree stand-in for paper 001's J48, by default) on the study's
 shared folds, so every subset's per-fold scores can be paired with any other model's.
 
 * At most ``max_exhaustive`` candidate features: every non-empty subset (2^p - 1). With the four
@@ -51,7 +51,7 @@ class WrapperSelectionParams(StageParams):
     """Parameters of the ``wrapper_selection`` stage."""
 
     model: ModelSpec = ModelSpec(name="j48")
-    """The model that scores each subset (any zoo model; default J48 as paper 001)."""
+    """The model that scores each subset (any zoo model; default ``j48``, the entropy-tree stand-in for paper 001's J48)."""
     metric: str | None = None
     """Score to select by; None = ``accuracy`` (classification) or ``mae`` (regression studies)."""
     max_exhaustive: int = Field(10, ge=1, le=20)
