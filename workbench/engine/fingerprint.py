@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import ast
 import hashlib
+import importlib.util
 import json
+from collections.abc import Iterable
 from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
@@ -37,6 +40,103 @@ def source_fingerprint() -> str:
         if rel.parts[0] in _PRESENTATION:
             continue
         h.update(str(rel).encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+_PACKAGE_ROOT = Path(__file__).resolve().parents[1]
+
+
+def _module_path(name: str, root: Path) -> Path | None:
+    """File of module ``name`` inside the package at ``root`` (``root.name`` is the package)."""
+    parts = name.split(".")
+    if parts[0] != root.name:
+        return None
+    base = root.joinpath(*parts[1:])
+    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def _imported_names(path: Path, module: str) -> set[str]:
+    """Every module name ``path`` imports (at any depth, functions included), made absolute."""
+    tree = ast.parse(path.read_bytes(), filename=str(path))
+    is_package = path.name == "__init__.py"
+    package = module if is_package else module.rpartition(".")[0]
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                anchor = package.split(".")
+                anchor = anchor[: len(anchor) - (node.level - 1)] if node.level > 1 else anchor
+                base = ".".join(anchor + ([node.module] if node.module else []))
+            else:
+                base = node.module or ""
+            names.add(base)
+            # ``from pkg import sub`` may import a submodule rather than a name.
+            names.update(f"{base}.{alias.name}" for alias in node.names)
+    return names
+
+
+def code_closure(module: str, source: Path | None = None, root: Path = _PACKAGE_ROOT) -> list[Path]:
+    """Source files a module's code depends on: its own file plus, transitively, every module of
+    the package at ``root`` it imports (presentation parts excluded, see :data:`_PRESENTATION`).
+
+    Followed statically from the ``import`` statements (``ast``), so importing a module is not
+    needed; a package's ``__init__`` is included only where it is imported by name (``from
+    workbench.stats import x``), not for every submodule below it, so one stage's closure does not
+    swallow the whole stage registry.
+    """
+    start = source if source is not None else _module_path(module, root)
+    if start is None:
+        spec = importlib.util.find_spec(module)
+        start = Path(spec.origin) if spec is not None and spec.origin else None
+    if start is None:
+        raise ValueError(f"cannot find the source of module {module!r}")
+    seen: dict[Path, str] = {start.resolve(): module}
+    todo = [(start.resolve(), module)]
+    while todo:
+        path, name = todo.pop()
+        for imported in _imported_names(path, name):
+            target = _module_path(imported, root)
+            if target is None:
+                continue
+            target = target.resolve()
+            rel = target.relative_to(root)
+            if rel.parts[0] in _PRESENTATION or target in seen:
+                continue
+            seen[target] = imported
+            todo.append((target, imported))
+    return sorted(seen)
+
+
+@lru_cache(maxsize=256)
+def code_fingerprint(module: str, source: str | None = None) -> str:
+    """SHA-256 of the files in :func:`code_closure` of ``module`` (their paths and bytes).
+
+    Part of a stage's cache key instead of the whole package's fingerprint: editing the tuning
+    stage reruns tuning and its dependants, not EDA.
+    """
+    h = hashlib.sha256()
+    for path in code_closure(module, Path(source) if source else None):
+        try:
+            label = str(path.relative_to(_PACKAGE_ROOT.parent))
+        except ValueError:
+            label = path.name
+        h.update(label.encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def files_fingerprint(paths: Iterable[str | Path]) -> str:
+    """SHA-256 of data files a stage reads besides the dataset (name and bytes; a missing file
+    hashes as missing, so creating it later changes the key too)."""
+    h = hashlib.sha256()
+    for p in sorted(Path(p) for p in paths):
+        h.update(p.name.encode() + b"\0")
+        h.update(p.read_bytes() if p.is_file() else b"<missing>")
+        h.update(b"\0")
     return h.hexdigest()
 
 

@@ -1,7 +1,8 @@
 """The staged runner: validate the graph, load data once, make the folds once, run stages in order.
 
-Cache key of a stage = SHA-256 of (stage name, stage version, params, data fingerprint, split
-fingerprint, upstream keys, seed, library versions). A second run with nothing changed loads
+Cache key of a stage = SHA-256 of (stage name, stage version, the stage's own code fingerprint
+(its module and every workbench module it imports, transitively), the data files it declares it
+reads, params, data fingerprint, split fingerprint, upstream keys, seed, library versions). A second run with nothing changed loads
 every result from the store; changing one stage's params changes its key and, through the
 upstream keys, the keys of its dependants only.
 """
@@ -9,6 +10,7 @@ upstream keys, the keys of its dependants only.
 from __future__ import annotations
 
 import graphlib
+import inspect
 import json
 import os
 import platform
@@ -22,7 +24,7 @@ from workbench.config import StudyConfig, _closest
 from workbench.data.splits import make_splits
 from workbench.engine.context import RunContext
 from workbench.engine.executor import make_executor
-from workbench.engine.fingerprint import hash_json, library_versions
+from workbench.engine.fingerprint import code_fingerprint, files_fingerprint, hash_json, library_versions
 from workbench.engine.progress import Progress
 from workbench.engine.stage import StageSpec
 from workbench.engine.store import ResultStore
@@ -92,7 +94,8 @@ def stage_keys(
     config: StudyConfig, order: list[str], registry: Mapping[str, StageSpec], data_fp: str, split_fp: str
 ) -> dict[str, str]:
     """Cache key of every stage (see module docstring)."""
-    versions = library_versions()
+    # The package-wide source fingerprint is replaced by each stage's own code closure.
+    versions = {k: v for k, v in library_versions().items() if k != "workbench_source"}
     keys: dict[str, str] = {}
     for name in order:
         spec = registry[name]
@@ -100,6 +103,8 @@ def stage_keys(
             {
                 "stage": name,
                 "version": spec.version,
+                "code": _stage_code(spec),
+                "reads": files_fingerprint(spec.reads),
                 "params": config.stages[name],
                 "data": data_fp,
                 "splits": split_fp,
@@ -109,6 +114,11 @@ def stage_keys(
             }
         )
     return keys
+
+
+def _stage_code(spec: StageSpec) -> str:
+    source = inspect.getsourcefile(spec.fn)
+    return code_fingerprint(spec.fn.__module__, source)
 
 
 def run_study(

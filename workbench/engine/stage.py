@@ -17,6 +17,7 @@ from __future__ import annotations
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict
@@ -39,6 +40,7 @@ class StageSpec:
     required: tuple[str, ...] = field(default=())
     optional: tuple[str, ...] = field(default=())
     description: str = ""
+    reads: tuple[Path, ...] = field(default=())
 
     @property
     def inputs(self) -> tuple[str, ...]:
@@ -58,8 +60,14 @@ def inputs_of(fn: Callable[..., Any]) -> tuple[tuple[str, ...], tuple[str, ...]]
     return tuple(required), tuple(optional)
 
 
-def stage(name: str, *, version: int, params: type[StageParams]) -> Callable[[Callable[..., Any]], StageSpec]:
-    """Decorator turning a function ``fn(ctx, params, *, upstream...) -> result`` into a StageSpec."""
+def stage(
+    name: str, *, version: int, params: type[StageParams], reads: tuple[str | Path, ...] = ()
+) -> Callable[[Callable[..., Any]], StageSpec]:
+    """Decorator turning a function ``fn(ctx, params, *, upstream...) -> result`` into a StageSpec.
+
+    ``reads`` names the data files the stage reads besides the dataset (e.g. a table of
+    published figures); their content is part of the stage's cache key.
+    """
 
     def wrap(fn: Callable[..., Any]) -> StageSpec:
         required, optional = inputs_of(fn)
@@ -72,6 +80,7 @@ def stage(name: str, *, version: int, params: type[StageParams]) -> Callable[[Ca
             required=required,
             optional=optional,
             description=doc.splitlines()[0] if doc else "",
+            reads=tuple(Path(p) for p in reads),
         )
 
     return wrap

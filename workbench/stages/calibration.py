@@ -15,6 +15,7 @@ import pandas as pd
 
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
+from workbench.sim.calibration import PAPER_FIGURES, calibration_table
 
 #: study feature name -> the calibration module's name for it
 _NAMES = {"torque_abs": "torque_abs", "var_accel_x": "accel_x_var", "var_gyro_y": "gyro_y_var",
@@ -32,11 +33,9 @@ class CalibrationResult:
     n_rows: int
 
 
-@stage("calibration", version=1, params=CalibrationParams)
+@stage("calibration", version=1, params=CalibrationParams, reads=(PAPER_FIGURES,))
 def calibration(ctx, params: CalibrationParams) -> CalibrationResult:
     """Paper vs simulator figures for the built-in single-wheel dataset."""
-    from workbench.sim.calibration import calibration_table
-
     ds = ctx.dataset
     missing = [f for f in _NAMES if f not in ds.frame]
     if not ds.simulated or missing or ds.continuous is None:

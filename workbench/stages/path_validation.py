@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 from pydantic import Field
 
+from workbench.data.rover_dataset import ZHURONG_DIR
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.geometry.arc_path import (
@@ -89,7 +90,10 @@ def _explain(mism: pd.DataFrame, recomputed: dict, tol: float) -> pd.DataFrame:
     return out
 
 
-@stage("path_validation", version=1, params=PathValidationParams)
+# The published tables reach the stage through the dataset, but the rover dataset's fingerprint
+# hashes only the drive table: the tables' files are part of this stage's key instead.
+@stage("path_validation", version=1, params=PathValidationParams,
+       reads=(ZHURONG_DIR / "table4_planning.csv", ZHURONG_DIR / "table5_predicted.csv"))
 def path_validation(ctx, params: PathValidationParams, *, multi_output_regression=None) -> PathValidationResult:
     """Path-level validation on the five published Zhurong sols and on simulated re-drives."""
     zh = ctx.dataset.extra.get("zhurong")
