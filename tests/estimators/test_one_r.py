@@ -124,3 +124,17 @@ def test_fit_is_fast_on_13k_rows():
     start = time.perf_counter()
     model.fit(X, y)
     assert time.perf_counter() - start < 0.25  # ~20 ms on a laptop; generous for CI
+
+
+def test_predict_with_feature_is_the_rule_of_that_column_alone():
+    rng = np.random.default_rng(4)
+    X = np.round(rng.normal(size=(60, 3)), 1)
+    X[rng.random(X.shape) < 0.1] = np.nan
+    y = np.array(["a", "b", "c"])[rng.integers(0, 3, 60)]
+    both = OneRClassifier(min_bucket_size=3).fit(X, y)
+    for j in range(3):
+        alone = OneRClassifier(min_bucket_size=3).fit(X[:, [j]], y)
+        assert both.predict_with_feature(X, j).tolist() == alone.predict(X[:, [j]]).tolist()
+    X[:, 2] = np.nan
+    with pytest.raises(ValueError, match="feature 2 had only missing values"):
+        OneRClassifier().fit(X, y).predict_with_feature(X, 2)

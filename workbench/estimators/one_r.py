@@ -259,6 +259,7 @@ class OneRClassifier(ClassifierMixin, BaseEstimator):
         # First attribute with the highest score wins (Weka replaces the rule only on '>').
         self.best_feature_index_ = int(np.nanargmax(scores))
         self.attribute_scores_ = scores / len(y)
+        self._indexed_rules = indexed
         self._indexed_rule = indexed[self.best_feature_index_]
         self.rule_ = self.rules_[self.best_feature_index_]
         return self
@@ -278,6 +279,20 @@ class OneRClassifier(ClassifierMixin, BaseEstimator):
         check_is_fitted(self)
         X = validate_data(self, X, reset=False, ensure_all_finite="allow-nan", dtype=np.float64)
         return _apply_rule(self._indexed_rule, X[:, self.best_feature_index_])
+
+    def predict_with_feature(self, X, feature_index: int):
+        """Predict with the rule of feature ``feature_index`` instead of the chosen one.
+
+        What OneR trained on that column alone would predict (the rule of a column depends on
+        that column only); :func:`workbench.selection.one_r_scores` uses it to score every
+        attribute with one fit per fold.
+        """
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False, ensure_all_finite="allow-nan", dtype=np.float64)
+        rule = self._indexed_rules[feature_index]
+        if rule is None:
+            raise ValueError(f"feature {feature_index} had only missing values in training; it has no rule")
+        return self.classes_[_apply_rule(rule, X[:, feature_index])]
 
     def predict(self, X):
         """Apply the chosen rule to ``X``."""

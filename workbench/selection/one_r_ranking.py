@@ -61,10 +61,11 @@ def one_r_scores(
         return 100.0 * model.fit(values, labels).attribute_scores_
     correct = np.zeros(values.shape[1])
     for train, test in weka_cv_splits(labels, n_folds=n_folds, seed=seed):
+        # One fit per fold: each column's rule depends on that column only, so it is the rule
+        # OneR would learn from the column alone (what OneRAttributeEval trains).
+        fitted = model.fit(values[train], labels[train])
         for j in range(values.shape[1]):
-            column = values[:, [j]]
-            fitted = model.fit(column[train], labels[train])
-            correct[j] += np.sum(fitted.predict(column[test]) == labels[test])
+            correct[j] += np.sum(fitted.predict_with_feature(values[test], j) == labels[test])
     return 100.0 * correct / len(labels)
 
 
