@@ -75,6 +75,7 @@ from workbench.stats import (
     regression_scores,
 )
 from workbench.stats.metrics import UNDEFINED_KAPPA
+from workbench.stats.significance_rule import is_significant
 
 PROTOCOLS = ("holdout", "repeated_cv", "leave_runs_out")
 PROTOCOL_TITLES = {
@@ -638,7 +639,7 @@ def _tests(models: dict[str, ModelRun], splits: Splits, ds, labels, params) -> t
                          "t": float(res.statistic), "p": float(res.p_value)})
         frame = pd.DataFrame(rows)
         frame["p_adjusted"] = adjust_pvalues(frame["p"].to_numpy(), params.correction)
-        frame["significant"] = frame["p_adjusted"] < params.alpha
+        frame["significant"] = is_significant(frame["p_adjusted"].to_numpy(), params.alpha)
         frame["winner"] = [(r.model_a if r.mean_diff > 0 else r.model_b) if r.significant and r.mean_diff != 0
                            else None for r in frame.itertuples()]
         return frame, "McNemar (single hold-out test set)"
