@@ -66,3 +66,20 @@ def test_unreadable_inputs_are_user_errors(tmp_path):
     (tmp_path / "runs").mkdir()
     with pytest.raises(DataError, match="found no run files"):
         inspect_path(tmp_path / "runs")
+
+
+def test_arff_nominal_declaration_sets_the_class_order(tmp_path):
+    (tmp_path / "t.arff").write_text(
+        "@relation t\n@attribute f numeric\n@attribute terrain {snow,ice,asphalt}\n@data\n"
+        + "".join(f"{i}.5,{('asphalt', 'ice', 'snow')[i % 3]}\n" for i in range(9)))
+    s = inspect_path(tmp_path / "t.arff")
+    assert s.target == "terrain" and s.task == "classification"
+    assert s.classes == ("snow", "ice", "asphalt") and s.ordered  # declared order, not alphabetical
+
+
+def test_parquet_table(tmp_path):
+    pytest.importorskip("pyarrow")
+    pd.DataFrame({"run": np.repeat([1, 2, 3], 4), "slip": np.linspace(0, 50, 12), "f": 1.0}).to_parquet(
+        tmp_path / "t.parquet")
+    s = inspect_path(tmp_path / "t.parquet")
+    assert (s.target, s.task, s.group, s.n_groups) == ("slip", "regression", "run", 3)

@@ -93,6 +93,10 @@ def test_sections_render_info(rover_ctx, multi):
     y = rover_ctx.dataset.frame[multi.targets[0]].to_numpy()
     assert zero[f"{multi.targets[0]}_mae"].iloc[0] == pytest.approx(np.mean(np.abs(y[f.test] - y[f.train].mean())))
     assert not {"ZeroR (mean)", "median (baseline)"} & (set(multi.pairs.model_a) | set(multi.pairs.model_b))
+    from workbench.report.sections.multi_output_regression import boxplots
+
+    names = [t.name for t in boxplots(multi, "mae").data]
+    assert names == list(multi.labels)  # each model once in the legend, all targets in its trace
     res = PATHS(rover_ctx, PathValidationParams(), multi_output_regression=multi)
     psec = pinfo(res, rc)
     assert sum(1 for b in psec.blocks if type(b).__name__ == "Figure") == 10

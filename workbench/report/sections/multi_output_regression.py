@@ -22,11 +22,14 @@ def table3(result: MultiOutputResult) -> pd.DataFrame:
 def boxplots(result: MultiOutputResult, metric: str) -> go.Figure:
     """Distribution over the repetitions of each target's ``metric`` per model (paper 002 Figs 9-10)."""
     fig = go.Figure()
-    for target in result.targets:
-        for label in result.labels:
-            vals = result.per_repetition.loc[result.per_repetition.model == label, f"{target}_{metric}"]
-            fig.add_box(y=vals, name=f"{label}", legendgroup=target, x=[target] * len(vals),
-                        boxpoints="all", jitter=0.3)
+    palette = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f")
+    for k, label in enumerate(result.labels):
+        # One trace per model across the targets: each model is listed once in the legend.
+        sel = result.per_repetition.model == label
+        y = [v for target in result.targets for v in result.per_repetition.loc[sel, f"{target}_{metric}"]]
+        x = [target for target in result.targets for _ in range(int(sel.sum()))]
+        fig.add_box(y=y, x=x, name=label, legendgroup=label, boxpoints="all", jitter=0.3,
+                    marker_color=palette[k % len(palette)])
     fig.update_layout(boxmode="group", yaxis_title=f"{metric.upper()} (slip %)", xaxis_title="target",
                       margin={"t": 30})
     return fig

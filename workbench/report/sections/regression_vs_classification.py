@@ -62,7 +62,9 @@ def _timing_figure(result, protocol: str) -> go.Figure:
     t = result.protocols[protocol].table
     fig = go.Figure([go.Bar(name="train", x=t["model"], y=t["fit_seconds"]),
                      go.Bar(name="test", x=t["model"], y=t["predict_seconds"])])
-    fig.update_layout(barmode="group", yaxis_type="log", yaxis_title="seconds per fit (log)", height=350)
+    # Log axis with plain decimal ticks at each power of ten (no ambiguous "2 5 2 5" minor labels).
+    fig.update_layout(barmode="group", yaxis_type="log", yaxis_title="seconds per fit (log scale)", height=350,
+                      yaxis={"dtick": 1, "tickformat": "~g", "minor": {"showgrid": True}})
     return fig
 
 
