@@ -63,3 +63,29 @@ def test_table_caps_rows_and_says_how_many():
 def test_wide_table_says_it_scrolls():
     frame = pd.DataFrame({f"c{i}": [1.5] for i in range(30)})
     assert "30 columns: scroll the table sideways" in page.render_table(Table("w", frame), "tbl-w", "w.csv")
+
+
+def test_legend_moves_off_a_right_hand_axis_and_tall_figures_are_capped():
+    import plotly.graph_objects as go
+
+    from workbench.report.model import Figure
+
+    fig = go.Figure([go.Scatter(y=[1, 2], name="a"), go.Scatter(y=[3, 4], name="slip", yaxis="y2")])
+    fig.update_layout(yaxis2={"overlaying": "y", "side": "right"})
+    page.legend_outside(fig)
+    assert fig.layout.legend.orientation == "h" and fig.layout.legend.y == 1.02
+    plain = go.Figure([go.Scatter(y=[1])])
+    assert page.legend_outside(plain).layout.legend.orientation is None
+    tall = go.Figure(go.Bar(x=[1], y=["a"]), layout={"height": 10_000})
+    html = page.render_figure(Figure("t", tall), "fig-t", "t")
+    assert f"{page.MAX_FIGURE_PX}px" in html and "instead of 10000 px" in html
+
+
+def test_long_sections_fold_their_later_blocks():
+    from workbench.report.model import Section, Text
+
+    blocks = tuple(Table(f"t{i}", pd.DataFrame({"a": range(30)})) for i in range(12))
+    html = page.render_section(Section("s", "S", (Text("lead", "verdict"), *blocks)), "sec-s", page._Ids(), "p")
+    shown, rest = page.split_blocks((Text("lead", "verdict"), *blocks))
+    assert 1 < len(shown) < 13 and len(shown) + len(rest) == 13
+    assert f'<details class="wb-rest"><summary>{len(rest)} more tables, figures and notes: t{len(shown) - 1}' in html
