@@ -88,6 +88,7 @@ def test_no_section_taller_than_5000_px_and_wide_tables_scroll(study, browser, t
     # every section unfolded, every figure drawn: still no section above the cap
     page.evaluate("document.querySelectorAll('details.wb-fold').forEach(d => { d.open = true; })")
     page.wait_for_function("() => Array.from(document.querySelectorAll('.plotly-graph-div'))"
+                           ".filter(d => !d.closest('details:not([open])'))"  # a section's folded "more" part
                            ".every(d => d.querySelector('svg.main-svg'))", timeout=60_000)
     page.evaluate("window.wbFlagWide()")
     heights = page.evaluate("Object.fromEntries(Array.from(document.querySelectorAll('section.wb-section'))"
@@ -105,6 +106,14 @@ def test_no_section_taller_than_5000_px_and_wide_tables_scroll(study, browser, t
     bad = [w["id"] for w in wide if w["wide"] and not (w["scrolls"] and w["noted"])]
     assert bad == [], bad
     assert page.evaluate("document.documentElement.scrollWidth <= window.innerWidth + 1")
+
+    # a section's folded "N more" part draws its figures when opened
+    rest = page.locator("details.wb-rest")
+    if rest.count():
+        rest.first.locator("summary").click()
+        page.wait_for_function("() => Array.from(document.querySelector('details.wb-rest')"
+                               ".querySelectorAll('.plotly-graph-div')).every(d => d.querySelector('svg.main-svg'))",
+                               timeout=60_000)
 
     # long tables show 20 rows and a "show all (N rows)" button that shows every row
     more = page.locator("button.wb-more")
