@@ -128,7 +128,7 @@ def _table_data(s: DataSummary, rel: str) -> list[str]:
     if s.group:
         lines.append(f"  group: {_q(s.group)}               # kept out of the features")
     if s.task == "classification" and s.classes:
-        lines.append(f"  classes: {_q(list(s.classes))}   # class order (tables, reports, ordinal metrics)")
+        lines.append(f"  classes: {_q(list(s.classes))}   # class order of the tables and figures")
     lo, hi = s.target_range or (0.0, 100.0)
     if s.task == "regression" and "slip" in str(s.target).lower():
         n = "some" if (lo < 0 or hi > 100) else "no"
