@@ -42,3 +42,9 @@ def test_ordinal_metrics_only_for_ordered_classes():
     assert "no order" in out.blocks[0].caption
     (kept,) = adapt_sections([sec], _rc("table", edges=(30.0, 60.0)))
     assert "weighted_kappa_mean" in kept.blocks[0].frame.columns
+
+
+def test_ordinal_metric_rows_go_too():
+    frame = pd.DataFrame({"metric": ["accuracy", "weighted_kappa", "quadratic_weighted_kappa"], "cv_mean": [1, 2, 3]})
+    (out,) = adapt_sections([Section("s", "S", (Table("t", frame),))], _rc("raw_runs"))
+    assert out.blocks[0].frame["metric"].tolist() == ["accuracy"]

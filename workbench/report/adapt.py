@@ -59,8 +59,15 @@ def generic_text(text: str) -> str:
 
 
 def _drop_ordinal(frame):
+    """``frame`` without ordinal-metric columns (``weighted_kappa_mean``...) and rows (a ``metric`` column)."""
     cols = [c for c in frame.columns if any(str(c).startswith(m) or f" {m}" in str(c) for m in ORDINAL_METRICS)]
-    return frame.drop(columns=cols), bool(cols)
+    out = frame.drop(columns=cols)
+    rows = False
+    if "metric" in out.columns:
+        keep = ~out["metric"].astype(str).isin(ORDINAL_METRICS)
+        rows = not bool(keep.all())
+        out = out.loc[keep]
+    return out, bool(cols) or rows
 
 
 def _block(block, generic: bool, ordered: bool):
