@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, field_validator, model_validator
 
 from workbench.errors import ConfigError
 
@@ -123,6 +123,62 @@ class RawStream(Strict):
         return v
 
 
+class BagStream(Strict):
+    """One stream of a ROS bag run (ROS 2 SQLite3/MCAP or ROS 1): a topic, its type, the fields taken.
+
+    Read with ``rosbags`` by :mod:`workbench.data.bags`; ``time`` is ``header`` (the message's
+    ``header.stamp``) or ``receive`` (the time the recorder logged it: a declared choice for
+    messages without a header, or with unreliable stamps).
+    """
+
+    topic: str
+    """Topic name, e.g. ``/imu/data``."""
+    type: str
+    """Message type, ``sensor_msgs/msg/Imu`` or ``sensor_msgs/Imu`` (ROS 1 spelling; same type)."""
+    fields: dict[str, str]
+    """Channel name -> field path in the message: ``angular_velocity.x``, ``twist.twist.linear.x``,
+    ``velocity[left_wheel]`` (a JointState array entry by joint name), ``position[0]`` (by index)."""
+    time: Literal["header", "receive"] = "header"
+    """Time stamp of a sample: the message's ``header.stamp``, or the bag's receive (log) time."""
+
+    @field_validator("fields")
+    @classmethod
+    def _some_fields(cls, v: dict[str, str]) -> dict[str, str]:
+        if not v:
+            raise ValueError("fields must map at least one channel name to a field path (e.g. {wx: angular_velocity.x})")
+        for name, path in v.items():
+            if not re.fullmatch(r"[A-Za-z_]\w*(\[[^\[\]]+\])?(\.[A-Za-z_]\w*(\[[^\[\]]+\])?)*", path):
+                raise ValueError(f"fields.{name}: {path!r} is not a field path (expected e.g. 'angular_velocity.x', "
+                                 "'velocity[left_wheel]' or 'position[0]')")
+        return v
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """Channel names, in declaration order (the same role as a file stream's ``columns``)."""
+        return tuple(self.fields)
+
+
+def _stream_kind(value: Any) -> str:
+    if isinstance(value, Mapping):
+        return "bag_stream" if "topic" in value else "file_stream"
+    return "bag_stream" if isinstance(value, BagStream) else "file_stream"
+
+
+#: Discriminator tags of a raw-runs stream (dropped from error locations).
+STREAM_KINDS = ("bag_stream", "file_stream")
+AnyStream = Annotated[
+    Annotated[RawStream, Tag("file_stream")] | Annotated[BagStream, Tag("bag_stream")], Discriminator(_stream_kind)
+]
+
+
+class LabelTopic(Strict):
+    """The class label of a bag run read from a topic (e.g. a ``std_msgs/String`` the operator published)."""
+
+    topic: str
+    field: str = "data"
+    """Field of the message holding the label (its value, as text, is the class)."""
+
+
 AlignMethod = Literal["nearest", "linear", "cubic"]
 
 
@@ -166,9 +222,14 @@ class RawRunsSource(Strict):
     source: Literal["raw_runs"]
     path: str
     """Root folder; ``${VAR:-default}`` is expanded (the default applies when VAR is unset or empty)."""
-    streams: dict[str, RawStream]
-    label_from: Literal["folder"] = "folder"
-    """Where the class label comes from: the name of the run's folder under ``path``."""
+    streams: dict[str, AnyStream]
+    """File streams (``pattern``/``columns``/``time``) or, when every run is a ROS bag, bag streams
+    (``topic``/``type``/``fields``/``time``; see :class:`BagStream`)."""
+    label_from: Literal["folder", "topic"] = "folder"
+    """Where the class label comes from: the name of the run's folder under ``path``, or (bags only)
+    the topic named by ``label_topic``."""
+    label_topic: LabelTopic | None = None
+    """With ``label_from: topic``: the topic and field holding each bag's class label."""
     classes: tuple[str, ...] | None = None
     """Folders (classes) to use, in this order; default every folder, sorted."""
     align: AlignConfig
@@ -189,6 +250,15 @@ class RawRunsSource(Strict):
         if not self.streams:
             raise ValueError("streams: expected at least one stream")
         names = list(self.streams)
+        kinds = {name: isinstance(st, BagStream) for name, st in self.streams.items()}
+        if len(set(kinds.values())) > 1:
+            raise ValueError("streams: mixes bag topics (topic/type/fields) and file streams (pattern/columns); "
+                             "a run is either one ROS bag or a set of files")
+        is_bag = any(kinds.values())
+        if self.label_from == "topic" and (not is_bag or self.label_topic is None):
+            raise ValueError("label_from: topic needs bag streams and label_topic: {topic: /TOPIC, field: data}")
+        if self.label_topic is not None and self.label_from != "topic":
+            raise ValueError("label_topic is only read with label_from: topic")
         for key, value in [("align.reference", self.align.reference), *((f"align.per_stream.{k}", k) for k in self.align.per_stream)]:
             if value not in self.streams:
                 raise ValueError(f"{key}: unknown stream {value!r}; streams are {', '.join(names)}")
@@ -386,7 +456,7 @@ def format_validation_error(
     loc = tuple(
         p
         for p in err["loc"]
-        if not (isinstance(p, str) and (p in SOURCES or p == "function-after"))
+        if not (isinstance(p, str) and (p in SOURCES or p in STREAM_KINDS or p == "function-after"))
     )
     path = ".".join(str(p) for p in prefix + loc) or "(top level)"
     kind = err["type"]

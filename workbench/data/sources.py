@@ -11,7 +11,7 @@ Sources:
     the user's CSV / Parquet / ARFF feature table, validated once at entry.
 ``raw_runs``
     multi-rate raw robot logs, one folder per class (e.g. BorealTC): streams read and aligned
-    (:mod:`workbench.data.runs`), cut into moving windows inside blocks
+    (:mod:`workbench.data.runs`; ROS 2 / ROS 1 bags by :mod:`workbench.data.bags`), cut into moving windows inside blocks
     (:mod:`workbench.data.windows`), one row of per-channel window features per window
     (:mod:`workbench.data.window_features`). Runs with a missing or unreadable stream are
     skipped and listed in ``Dataset.notes`` (and ``extra["skipped_runs"]``).
@@ -278,6 +278,11 @@ def _read_published(path: Path) -> pd.DataFrame:
     return table
 
 
+def _is_bag_source(data) -> bool:
+    """Whether a raw-runs source reads ROS bags (its streams are topics) rather than files."""
+    return any(hasattr(s, "topic") for s in data.streams.values())
+
+
 def raw_runs_dataset(data, *, study_file: str | None) -> Dataset:
     """Windows of multi-rate raw runs with per-channel window features (see the module docstring).
 
@@ -290,12 +295,23 @@ def raw_runs_dataset(data, *, study_file: str | None) -> Dataset:
     from workbench.data.windows import RunExtent, make_windows
 
     root = resolve_path(data.path, study_file)
-    streams = [StreamSpec(name, s.pattern, tuple(s.columns), s.time) for name, s in data.streams.items()]
-    collection = load_runs(
-        root, streams, reference=data.align.reference, method=data.align.method,
-        per_stream=dict(data.align.per_stream), rate=data.align.rate,
-        classes=list(data.classes) if data.classes else None,
-    )
+    if _is_bag_source(data):
+        from workbench.data.bags import BagStreamSpec, LabelTopicSpec, load_bag_runs
+
+        streams = [BagStreamSpec.from_config(name, s) for name, s in data.streams.items()]
+        label = LabelTopicSpec(data.label_topic.topic, data.label_topic.field) if data.label_topic else None
+        collection = load_bag_runs(
+            root, streams, reference=data.align.reference, method=data.align.method,
+            per_stream=dict(data.align.per_stream), rate=data.align.rate,
+            classes=list(data.classes) if data.classes else None, label_from=data.label_from, label=label,
+        )
+    else:
+        streams = [StreamSpec(name, s.pattern, tuple(s.columns), s.time) for name, s in data.streams.items()]
+        collection = load_runs(
+            root, streams, reference=data.align.reference, method=data.align.method,
+            per_stream=dict(data.align.per_stream), rate=data.align.rate,
+            classes=list(data.classes) if data.classes else None,
+        )
     runs = collection.runs
     w = data.windows
     table = make_windows(
