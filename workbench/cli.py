@@ -101,8 +101,9 @@ def cmd_run_all(args) -> int:
     return 0
 
 
-def export_study_model(config, out: Path) -> Path | None:
-    """Write the study's chosen model (its cached decision result) as a verified .wbm artefact.
+def export_study_model(config, out: Path, fmt: str = "wbm") -> Path | None:
+    """Write the study's chosen model (its cached decision result) as a verified .wbm artefact
+    (``fmt="onnx"``: an ONNX graph checked against ONNX Runtime, :mod:`workbench.deploy.onnx_export`).
 
     Returns None when the study has no decision stage; raises a UserError when it has one but no
     cached run.
@@ -128,6 +129,10 @@ def export_study_model(config, out: Path) -> Path | None:
             f"no cached decision for study '{config.name}': run `workbench run {config.source_path}` first",
             source=config.source_path,
         )
+    if fmt == "onnx":
+        from workbench.deploy.onnx_export import export_onnx
+
+        return export_onnx(out, decision, load_dataset(config, store=store), config=config)
     return export_decision(out, decision, load_dataset(config, store=store), config=config)
 
 
@@ -136,12 +141,16 @@ def cmd_export(args) -> int:
     from workbench.errors import ConfigError
 
     config = load_study(args.study)
-    out = Path(args.out) if args.out else Path("reports") / config.name / "model.wbm"
-    path = export_study_model(config, out)
+    fmt = getattr(args, "format", "wbm")
+    out = Path(args.out) if args.out else Path("reports") / config.name / f"model.{fmt}"
+    path = export_study_model(config, out, fmt)
     if path is None:
         raise ConfigError("the study has no 'decision' stage, so there is no chosen model to export",
                           source=str(args.study))
-    _say(args, f"model written: {path}  (use: workbench predict {path} --input FILE)")
+    if fmt == "onnx":
+        _say(args, f"ONNX model written: {path}  (load it with onnxruntime; input 'features', see the README)")
+    else:
+        _say(args, f"model written: {path}  (use: workbench predict {path} --input FILE)")
     return 0
 
 
@@ -242,7 +251,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     ex = sub.add_parser("export", help="write the study's chosen model as a verified .wbm artefact")
     ex.add_argument("study", type=Path)
-    ex.add_argument("--out", help="artefact path (default: reports/<study>/model.wbm)")
+    ex.add_argument("--out", help="artefact path (default: reports/<study>/model.wbm or model.onnx)")
+    ex.add_argument("--format", choices=["wbm", "onnx"], default="wbm",
+                    help="wbm: verified workbench artefact (default); onnx: ONNX graph for onnxruntime")
     ex.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
     ex.set_defaults(func=cmd_export)
 
