@@ -11,7 +11,7 @@ of them), converted with :func:`workbench.deploy.onnx_export.to_onnx`, and on th
 - parity: class labels equal on every row, max |p_onnx - p_sklearn| (classifiers), max relative
   value difference (regressors);
 - latency per row: one ``session.run`` per row (batch of 1, as a robot node calls it), median and
-  p99 over 2,000 rows, on one intra-op thread; and the per-row cost of one batched call over all
+  p99 over up to 2,000 rows (at most 5 s of them per model), on one intra-op thread; and the per-row cost of one batched call over all
   test rows; scikit-learn's own ``predict`` per row beside it for scale.
 
 The machine's load average is recorded: on a shared machine the tail reflects other processes.
@@ -41,6 +41,7 @@ from workbench.errors import UserError  # noqa: E402
 from workbench.evaluation.models import ZOO, build_model  # noqa: E402
 
 LATENCY_ROWS = 2000
+BUDGET_S = 5.0  # per model and side: k-NN graphs take ~0.1 s a row against 9,000 training rows
 
 
 def _session(model) -> ort.InferenceSession:
@@ -50,15 +51,19 @@ def _session(model) -> ort.InferenceSession:
     return ort.InferenceSession(model.SerializeToString(), opts, providers=["CPUExecutionProvider"])
 
 
-def _per_row_ms(fn, X: np.ndarray) -> np.ndarray:
+def _per_row_ms(fn, X: np.ndarray, budget_s: float = BUDGET_S) -> np.ndarray:
+    """Milliseconds of ``fn`` on each row (batch of 1), stopping after ``budget_s`` (at least 50 rows)."""
     clock = time.perf_counter
-    out = np.empty(len(X))
+    out = []
+    start = clock()
     for i in range(len(X)):
         row = X[i:i + 1]
         t0 = clock()
         fn(row)
-        out[i] = clock() - t0
-    return out * 1e3
+        out.append(clock() - t0)
+        if i >= 49 and clock() - start > budget_s:
+            break
+    return np.asarray(out) * 1e3
 
 
 def main() -> dict:
@@ -79,13 +84,13 @@ def main() -> dict:
         try:
             model = to_onnx(est, tuple(ds.features), label=name)
         except UserError as exc:
-            refused.append({"model": name, "reason": str(exc).split(":")[1].strip()})
+            refused.append({"model": name, "reason": str(exc).split(": ", 1)[1].split(". ")[0]})
             continue
         session = _session(model)
         parity = check_parity(session, est, X[test])
         run = lambda row, s=session: s.run(None, {INPUT: row})  # noqa: E731
         rows_x = np.ascontiguousarray(X[test[:LATENCY_ROWS]])
-        _per_row_ms(run, rows_x[:200])  # warm-up
+        _per_row_ms(run, rows_x[:50], budget_s=1.0)  # warm-up
         onnx_ms = _per_row_ms(run, rows_x)
         with threadpool_limits(1):
             sk_ms = _per_row_ms(est.predict, rows_x[:500])
@@ -96,10 +101,11 @@ def main() -> dict:
               and (parity["max_proba_diff"] is None or parity["max_proba_diff"] <= PROBA_TOLERANCE)
               and (parity["max_value_rel_diff"] is None or parity["max_value_rel_diff"] <= VALUE_TOLERANCE))
         rows.append({"model": name, "task": task, "test_rows": int(len(test)), **parity, "parity_ok": bool(ok),
+                     "latency_rows": int(len(onnx_ms)),
                      "onnx_median_us": float(np.median(onnx_ms) * 1e3), "onnx_p99_us": float(np.percentile(onnx_ms, 99) * 1e3),
                      "onnx_batched_us_per_row": float(batch_us), "sklearn_median_us": float(np.median(sk_ms) * 1e3),
                      "model_bytes": len(model.SerializeToString())})
-    print(f"{'model':<24}{'rows':>6}{'label !=':>9}{'max |dp|':>11}{'max rel dv':>12}"
+    print(f"{'model':<24}{'test':>6}{'label !=':>9}{'max |dp|':>11}{'max rel dv':>12}"
           f"{'ort med us':>11}{'ort p99 us':>11}{'batched us':>11}{'sklearn us':>11}")
     for r in rows:
         dp = "-" if r["max_proba_diff"] is None else f"{r['max_proba_diff']:.1e}"

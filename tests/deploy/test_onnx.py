@@ -91,14 +91,14 @@ def test_regressor_parity_on_the_single_wheel_and_rover_studies(name, single_whe
         assert report["max_value_rel_diff"] <= VALUE_TOLERANCE, (name, report)
 
 
-BOREALTC = Path(os.environ.get("WORKBENCH_BOREALTC_DIR", ROOT.parent.parent / "shared" / "data" / "borealtc"))
+BOREALTC = Path(os.environ.get("WORKBENCH_BOREALTC_DIR") or (ROOT / ".." / "shared" / "data" / "borealtc").resolve())
 
 
 @pytest.mark.slow
 @pytest.mark.skipif(not BOREALTC.is_dir(), reason=f"BorealTC data not found at {BOREALTC}")
 def test_classifier_parity_on_borealtc(tmp_path):
     config = load_study(ROOT / "pipelines" / "borealtc_terrain.yaml")
-    data = config.data.model_copy(update={"path": str(BOREALTC), "classes": ("ASPHALT", "ICE", "SNOW")})
+    data = config.data.model_copy(update={"path": str(BOREALTC), "classes": ("ASPHALT", "FLOORING", "ICE")})
     ds = load_dataset(config.model_copy(update={"data": data}))
     for name in CLASSIFIERS:
         if name in OWN:

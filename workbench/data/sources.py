@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import os
 import re
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +57,8 @@ def dataset_key(config) -> str:
             extra = {"resolved": str(path)}
     elif data.source == "raw_runs":
         extra = _folder_signature(resolve_path(data.path, config.source_path))
+        if _is_bag_source(data):  # the bag reader's version can change what is read
+            extra["rosbags"] = metadata.version("rosbags")
     return hash_json(
         {"what": "dataset", "version": DATA_VERSION, "data": data, "seed": config.seed, "file": extra,
          "libraries": library_versions()}
