@@ -1,7 +1,7 @@
 """Tuning: a one-parameter sweep (paper 001, V.B.2, Figs 2-3) and an Optuna search per model family.
 
-1. **Sweep.** One estimator parameter over a list of values (default: J48's minimum leaf size
-   1..10, as paper 001), each value scored on the study's shared folds with
+1. **Sweep.** One estimator parameter over a list of values (default: the minimum leaf size of
+   ``j48``, the entropy-tree J48 stand-in, 1..10, as paper 001), each value scored on the study's shared folds with
    :func:`~workbench.evaluation.cross_validate`. The best value is tested against the
    estimator's default with the corrected resampled t-test; paper 001 kept the default
    because the difference was not significant.
@@ -56,6 +56,7 @@ from workbench.evaluation import (
 from workbench.evaluation.cross_validation import discretise_codes
 from workbench.evaluation.models import ZOO
 from workbench.stats import HIGHER_IS_BETTER, classification_scores, corrected_ttest, regression_scores
+from workbench.stats.significance_rule import is_significant
 
 Choice = str | int | float | bool | None | list[int]
 
@@ -216,7 +217,7 @@ class TuningParams(StageParams):
     sweep
         The one-parameter sweep (``null`` to skip).
     search
-        Family name -> Optuna search (``{}`` to skip). Default: J48 with 100 trials.
+        Family name -> Optuna search (``{}`` to skip). Default: ``j48`` (entropy tree, J48 stand-in) with 100 trials.
     inner_folds
         k of the inner stratified k-fold the Optuna objective averages over.
     objective
@@ -450,7 +451,7 @@ def _run_sweep(ctx, sweep: SweepParams, features, metric: str, alpha: float) -> 
         res = corrected_ttest(scores[best_label].metrics[m], scores[default_label].metrics[m],
                               test_train_ratio=ctx.splits.test_train_ratio)
         test[m] = {"mean_diff": res.mean_diff, "t": res.t, "p": res.p_value,
-                   "significant": bool(res.p_value < alpha and res.mean_diff != 0)}
+                   "significant": bool(is_significant(res.p_value, alpha) and res.mean_diff != 0)}
     return SweepResult(
         model=sweep.model, parameter=sweep.parameter, values=tuple(sweep.values), curve=curve, scores=scores,
         metric=metric, best_value=best_value, best_label=best_label, default_value=default_value,
@@ -493,7 +494,8 @@ class _Objective:
         spec = ModelSpec(name=self.family.model, params=params)
         values = []
         for i, (tr, te) in enumerate(self.inner):
-            est = build_model(spec, n_features=self.X.shape[1], n_classes=len(self.labels or ()), seed=self.seed + i)
+            est = build_model(spec, n_features=self.X.shape[1], n_classes=len(self.labels or ()), seed=self.seed + i,
+                              classes=self.labels)
             est.fit(self.X[tr], self.y_fit[tr])
             pred = est.predict(self.X[te])
             values.append(_inner_score(pred, self.y_true[te], self.y_fit[te], self.labels, self.edges, self.metric))
