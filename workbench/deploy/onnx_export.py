@@ -38,6 +38,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -146,8 +147,13 @@ def _convert(estimator: Any, n: int, label: str, *, double: bool) -> onnx.ModelP
     options = {id(final): {"zipmap": False}} if is_classifier(final) else None
     kind = DoubleTensorType if double else FloatTensorType
     try:
-        model = convert_sklearn(estimator, initial_types=[(INPUT, kind([None, n]))], options=options,
-                                target_opset=TARGET_OPSET)
+        with warnings.catch_warnings():
+            # skl2onnx reads attributes scikit-learn 1.9 deprecates (SVC.probA_) and hands protobuf a
+            # bool for an int: its own noise, not the user's; the parity check judges the result.
+            warnings.simplefilter("ignore", FutureWarning)
+            warnings.simplefilter("ignore", DeprecationWarning)
+            model = convert_sklearn(estimator, initial_types=[(INPUT, kind([None, n]))], options=options,
+                                    target_opset=TARGET_OPSET)
     except (MissingConverter, MissingShapeCalculator, NotImplementedError, RuntimeError, ValueError) as exc:
         raise _refuse(label, estimator, f"skl2onnx cannot convert it ({str(exc).splitlines()[0]})") from None
     return model if double else _cast_input_to_float(model)
