@@ -4,9 +4,9 @@ bags give the same feature table through a study; bad bags and bad stream specs 
 from __future__ import annotations
 
 import copy
+import re
 
 import numpy as np
-import pandas as pd
 import pytest
 import yaml
 
@@ -205,7 +205,22 @@ def test_a_bag_study_runs_end_to_end_through_the_cli(trees, tmp_path, monkeypatc
     assert main(["run", str(bad), "-q"]) == 2
 
 
-def test_frame_parity_helper_sanity(csv_dataset):
-    # the CSV reference itself is the runs' windows: 4 runs x (3 blocks of 1 s) x 3 windows of 0.5 s at 0.25 s
+def test_csv_reference_has_the_expected_windows(csv_dataset):
+    # 4 runs x (3 full blocks of 1 s in ~4 s) x 3 windows of 0.5 s at a 0.25 s stride
     assert csv_dataset.frame.groupby("run").size().tolist() == [9, 9, 9, 9]
-    assert isinstance(csv_dataset.frame, pd.DataFrame)
+
+
+@pytest.mark.parametrize("stream, expected", [
+    ({"topic": "/imu", "type": "sensor_msgs/Imu"}, "missing required key 'data.streams.imu.fields'"),
+    ({"topic": "/imu", "type": "t", "fields": {"a": "x"}, "time": "stamp"},
+     "key 'data.streams.imu.time': expected 'header' or 'receive', got 'stamp'"),
+    ({"topic": "/imu", "type": "t", "fields": {"a": "x"}, "colums": 1}, "unknown key 'data.streams.imu.colums'"),
+    ({"topic": "/imu", "type": "t", "fields": {}}, "fields must map at least one channel"),
+])
+def test_bag_stream_config_errors_name_the_key(stream, expected):
+    from workbench.config import parse_study
+
+    raw = {"name": "x", "data": {"source": "raw_runs", "path": "p", "align": {"reference": "imu"},
+                                 "streams": {"imu": stream}}}
+    with pytest.raises(ConfigError, match=re.escape(expected)):
+        parse_study(raw, "s.yaml", registry={})
