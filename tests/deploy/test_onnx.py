@@ -23,8 +23,9 @@ ROOT = Path(__file__).resolve().parents[2]
 #: The zoo models skl2onnx cannot convert: the workbench's own estimators, and kernel ridge.
 OWN = {"zero_r", "one_r", "bp", "ga_bp"}
 NO_CONVERTER = {"krr"}
-CLASSIFIERS = [m for m, (_, task) in ZOO.items() if task == "classification"]
-REGRESSORS = [m for m, (_, task) in ZOO.items() if task == "regression"]
+#: Every other zoo model must convert and reproduce scikit-learn.
+CLASSIFIERS = [m for m, (_, task) in ZOO.items() if task == "classification" and m not in OWN]
+REGRESSORS = [m for m, (_, task) in ZOO.items() if task == "regression" and m not in OWN | NO_CONVERTER]
 TRAIN_ROWS = 600
 TEST_ROWS = 1500
 
@@ -70,8 +71,6 @@ def _check(name, ds, target):
 
 @pytest.mark.parametrize("name", CLASSIFIERS)
 def test_classifier_parity_on_the_single_wheel_studies(name, single_wheel):
-    if name in OWN:
-        pytest.skip("no converter: see test_unconvertible_models_are_refused_by_name")
     est, model, report = _check(name, single_wheel, "slip_class")
     assert report["label_mismatches"] == 0
     if hasattr(est, "predict_proba"):
@@ -82,8 +81,6 @@ def test_classifier_parity_on_the_single_wheel_studies(name, single_wheel):
 
 @pytest.mark.parametrize("name", REGRESSORS)
 def test_regressor_parity_on_the_single_wheel_and_rover_studies(name, single_wheel, rover):
-    if name in OWN | NO_CONVERTER:
-        pytest.skip("no converter: see test_unconvertible_models_are_refused_by_name")
     for ds, target in ((single_wheel, "slip"), (rover, ["slip_x", "slip_y"])):
         if name in ("gpr", "svr") and ds is rover:
             continue  # single-output models (the rover study's targets are slip_x and slip_y)
@@ -101,8 +98,6 @@ def test_classifier_parity_on_borealtc(tmp_path):
     data = config.data.model_copy(update={"path": str(BOREALTC), "classes": ("ASPHALT", "FLOORING", "ICE")})
     ds = load_dataset(config.model_copy(update={"data": data}))
     for name in CLASSIFIERS:
-        if name in OWN:
-            continue
         est, _, report = _check(name, ds, "label")
         assert report["label_mismatches"] == 0, (name, report)
         if hasattr(est, "predict_proba"):
