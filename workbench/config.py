@@ -23,17 +23,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import pydantic
 import yaml
-from pydantic import (
-    BaseModel,
-    ConfigDict,
-    Discriminator,
-    Field,
-    Tag,
-    ValidationError,
-    field_validator,
-    model_validator,
-)
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from workbench.errors import ConfigError
 
@@ -176,7 +168,8 @@ def _stream_kind(value: Any) -> str:
 #: Discriminator tags of a raw-runs stream (dropped from error locations).
 STREAM_KINDS = ("bag_stream", "file_stream")
 AnyStream = Annotated[
-    Annotated[RawStream, Tag("file_stream")] | Annotated[BagStream, Tag("bag_stream")], Discriminator(_stream_kind)
+    Annotated[RawStream, pydantic.Tag("file_stream")] | Annotated[BagStream, pydantic.Tag("bag_stream")],
+    pydantic.Discriminator(_stream_kind),
 ]
 
 
