@@ -4,6 +4,7 @@ Pure functions of numbers: no I/O, no randomness. Bad input raises
 :class:`workbench.errors.UserError` naming the parameter.
 """
 
+from workbench.stats.bayesian_ttest import BayesianTTestResult, bayesian_correlated_ttest, probability_not_worse
 from workbench.stats.comparison_matrix import (
     WinTieLoss,
     baseline_marks,
@@ -26,6 +27,9 @@ from workbench.stats.metrics import (
 from workbench.stats.multiple_comparisons import adjust_pvalues, all_pairs
 
 __all__ = [
+    "BayesianTTestResult",
+    "bayesian_correlated_ttest",
+    "probability_not_worse",
     "HIGHER_IS_BETTER",
     "FiveByTwoResult",
     "McNemarResult",
