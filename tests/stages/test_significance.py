@@ -1,4 +1,4 @@
-"""Significance stage: tests equal direct stats calls, upstream scores are reused, 5x2cv and McNemar."""
+"""Significance stage: tests equal direct stats calls, intervals by hand, upstream scores reused, 5x2cv, no test set."""
 
 from __future__ import annotations
 
@@ -7,13 +7,14 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from tests.conftest import make_toy_context
 from workbench.config import SplitConfig
 from workbench.data.splits import make_splits
 from workbench.errors import UserError
-from workbench.evaluation import FoldScores, ModelSpec, cross_validate, fit_predict_holdout
-from workbench.stages.significance import STAGE, SignificanceParams, five_by_two_splits, holdout_seed
+from workbench.evaluation import FoldScores, ModelSpec, cross_validate
+from workbench.stages.significance import STAGE, SignificanceParams, five_by_two_splits
 from workbench.stats import adjust_pvalues, corrected_ttest, five_by_two_f_test
 
 
@@ -29,7 +30,7 @@ def ctx(tmp_path_factory):
 
 def test_pairs_equal_direct_corrected_ttest_and_holm(ctx):
     up = _upstream(ctx, ["zero_r", "naive_bayes", "j48"])
-    res = STAGE(ctx, SignificanceParams(mcnemar=False), baselines=up)
+    res = STAGE(ctx, SignificanceParams(), baselines=up)
     pairs = res.comparisons["accuracy"].pairs
     assert len(pairs) == 3
     for row in pairs.itertuples():
@@ -44,7 +45,7 @@ def test_pairs_equal_direct_corrected_ttest_and_holm(ctx):
 
 def test_clearly_better_model_wins(ctx):
     up = _upstream(ctx, ["zero_r", "naive_bayes"])
-    res = STAGE(ctx, SignificanceParams(mcnemar=False, extra_metrics=()), baselines=up)
+    res = STAGE(ctx, SignificanceParams(extra_metrics=()), baselines=up)
     comp = res.primary
     assert comp.wtl.matrix.loc["naive_bayes", "zero_r"] == "win"
     assert comp.wtl.matrix.loc["zero_r", "naive_bayes"] == "loss"
@@ -57,7 +58,7 @@ def test_tuning_scores_and_extra_regressor_join_the_comparison(ctx):
     tuned_spec = ModelSpec(name="j48", label="j48 (tuned)", params={"min_samples_leaf": 5})
     tuned = SimpleNamespace(scores={"j48 (tuned)": cross_validate(tuned_spec, ctx.dataset, ctx.splits, seed=ctx.seed)},
                             specs={"j48 (tuned)": tuned_spec})
-    res = STAGE(ctx, SignificanceParams(models=["tree_regressor", "j48"], mcnemar=False), baselines=up, tuning=tuned)
+    res = STAGE(ctx, SignificanceParams(models=["tree_regressor", "j48"]), baselines=up, tuning=tuned)
     assert res.labels == ("zero_r", "j48", "j48 (tuned)", "tree_regressor")
     assert res.source["tree_regressor"] == "models" and res.source["j48 (tuned)"] == "tuning"
     hand = cross_validate("tree_regressor", ctx.dataset, ctx.splits, seed=ctx.seed)
@@ -68,25 +69,37 @@ def test_tuning_scores_and_extra_regressor_join_the_comparison(ctx):
     assert len(pairs) == 6
 
 
-def test_mcnemar_counts_equal_hand_refit(tmp_path):
+def test_pairs_and_ranking_carry_corrected_intervals(ctx):
+    up = _upstream(ctx, ["zero_r", "naive_bayes", "j48"])
+    res = STAGE(ctx, SignificanceParams(), baselines=up)
+    ratio = ctx.splits.test_train_ratio
+    pairs = res.primary.pairs
+    assert list(pairs.columns[:5]) == ["model_a", "model_b", "mean_diff", "ci_low", "ci_high"]
+    for row in pairs.itertuples():
+        direct = corrected_ttest(up.scores[row.model_a].metrics["accuracy"], up.scores[row.model_b].metrics["accuracy"],
+                                 test_train_ratio=ratio)
+        assert (row.ci_low, row.ci_high) == pytest.approx((direct.ci_low, direct.ci_high))
+        assert row.ci_low <= row.mean_diff <= row.ci_high
+    ranking = res.primary.ranking
+    for model in ranking.index:
+        x = up.scores[model].metrics["accuracy"]
+        n = len(x)
+        half = stats.t.ppf(0.975, n - 1) * np.sqrt((1 / n + ratio) * np.var(x, ddof=1))  # Nadeau-Bengio, by hand
+        assert ranking.loc[model, "ci_low"] == pytest.approx(x.mean() - half)
+        assert ranking.loc[model, "ci_high"] == pytest.approx(x.mean() + half)
+
+
+def test_never_reads_the_test_set_and_mcnemar_moved(tmp_path):
     ctx = make_toy_context(protocol="holdout", workdir=tmp_path)
-    res = STAGE(ctx, SignificanceParams(models=["zero_r", "j48", "naive_bayes"]))
-    ds, sp = ctx.dataset, ctx.splits
-    y = ds.y[sp.test]
-    preds = {m: fit_predict_holdout(m, ds, sp.train, sp.test, seed=holdout_seed(ctx, m))[1] for m in res.labels}
-    row = res.mcnemar.set_index(["model_a", "model_b"]).loc[("j48", "naive_bayes")]
-    assert row["b"] == np.sum((preds["j48"] == y) & (preds["naive_bayes"] != y))
-    assert row["c"] == np.sum((preds["j48"] != y) & (preds["naive_bayes"] == y))
-    assert np.allclose(res.mcnemar["p_adjusted"], adjust_pvalues(res.mcnemar["p"].to_numpy(), "holm"))
-
-
-def test_no_test_set_skips_mcnemar(ctx):
     res = STAGE(ctx, SignificanceParams(models=["zero_r", "j48"]))
-    assert res.mcnemar is None and any("McNemar skipped" in n for n in res.notes)
+    assert not hasattr(res, "mcnemar") and not hasattr(res, "test_predictions")
+    with pytest.raises(ValueError, match="moved to the decision stage"):
+        SignificanceParams.model_validate({"mcnemar": True})
+    assert SignificanceParams.model_validate({"mcnemar": False}) == SignificanceParams()
 
 
 def test_five_by_two_f_test(ctx):
-    res = STAGE(ctx, SignificanceParams(models=["zero_r", "naive_bayes"], five_by_two=True, mcnemar=False))
+    res = STAGE(ctx, SignificanceParams(models=["zero_r", "naive_bayes"], five_by_two=True))
     s52 = five_by_two_splits(ctx)
     assert len(s52.folds) == 10 and s52.n_repeats == 5
     for r in range(5):
@@ -139,7 +152,7 @@ def test_partial_upstream_scores_are_extended_to_all_shared_folds(ctx):
 
     base = BASELINES(ctx, BaselinesParams(models=["zero_r", "j48"]))  # first repetition only
     assert len(base.scores["j48"].fold_ids) < len(ctx.splits.folds)
-    res = STAGE(ctx, SignificanceParams(mcnemar=False), baselines=base)
+    res = STAGE(ctx, SignificanceParams(), baselines=base)
     full = cross_validate("j48", ctx.dataset, ctx.splits, seed=ctx.seed)
     np.testing.assert_array_equal(res.scores["j48"].metrics["accuracy"], full.metrics["accuracy"])
     assert any("Extended" in n for n in res.notes)

@@ -20,7 +20,7 @@ def test_wrapper_all_feature_scores_complete_baselines_j48():
     ctx = make_toy_context(n_splits=3, n_repeats=2)
     base = BASELINES(ctx, BaselinesParams(models=("zero_r", "j48", "naive_bayes"), repeats=1))
     wrap = WRAPPER(ctx, WrapperSelectionParams(model="j48", use_filter=False))
-    sig = SIGNIFICANCE(ctx, SignificanceParams(mcnemar=False), baselines=base, wrapper_selection=wrap)
+    sig = SIGNIFICANCE(ctx, SignificanceParams(), baselines=base, wrapper_selection=wrap)
     assert any("wrapper_selection" in n and "j48" in n for n in sig.notes)
     assert sig.scores["j48"] is wrap.scores[tuple(ctx.dataset.features)]
     refit = complete_folds(base.scores["j48"], ctx.dataset, ctx.splits, seed=ctx.seed)

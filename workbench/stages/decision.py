@@ -1,45 +1,77 @@
-"""Decision: choose the final model and evaluate it once on the untouched test set.
+"""Decision: choose the final model by practical equivalence, then read the test set once.
 
-The rule (paper 001, section VI, which kept default J48 because tuned-vs-default was not
-significant): take the model with the best mean of the primary metric; every model whose
-Holm-adjusted corrected t-test against that best is *not* significant at ``alpha`` is "not
-significantly worse"; among those, choose the **simplest**. "Simpler" is an explicit order:
+The rule (``rule: rope``, the default) takes the model with the best mean of the primary metric
+and, for every other candidate, the posterior probability that it is **not practically worse**
+than that best: the Bayesian correlated t-test for repeated cross-validation [CB2015]_
+(:func:`~workbench.stats.probability_not_worse`) on the shared folds, with a region of practical
+equivalence (ROPE) of ``rope[metric]`` (default one accuracy point, 0.01). Among the best and
+every model with ``P(not worse by more than the ROPE) >= min_probability`` (default 0.95), choose
+the **simplest**; with none, the best. A model 4 points worse on 5 folds is *not* equivalent even
+when no test can call it significantly worse: absence of evidence is not evidence of absence.
 
-1. ``preference``: labels listed there, in the given order, come before all other models
-   (a user's own simplicity or deployment order);
-2. otherwise the complexity of the zoo model, from ``complexity`` (default
-   ``zero_r < one_r < naive_bayes < logistic < j48 < knn < svm < random_forest <
-   gradient_boosting < mlp``); zoo names not in the list are treated as more complex than
-   every listed one;
-3. for the same zoo model, a default configuration (no parameter overrides and no
-   ``"(tuned)"`` in its label) is simpler than a tuned/overridden one;
+The frequentist rule of paper 001 (section VI: default J48 kept because tuned-vs-default was not
+significant) is computed beside it (``rule: holm`` makes it the choice): a model is "not
+significantly worse" when its Holm-adjusted corrected resampled t-test [NB2003]_ against the best
+has ``p > alpha`` (Weka's boundary: ``p <= alpha`` is significant). When the two rules choose
+differently the result says which and why (typically "not significant, but probably worse: low
+power with 5 folds").
+
+"Simpler" is an explicit order:
+
+1. ``preference``: labels listed there, in the given order, come before all other models;
+2. the zoo model's place in ``complexity`` (default ``zero_r < one_r < naive_bayes < logistic <
+   j48 < knn < svm < random_forest < gradient_boosting < mlp``; unlisted names come last);
+3. for the same zoo model, a default configuration (no parameter overrides, no ``"(tuned)"``
+   in its label) before a tuned/overridden one;
 4. remaining ties: better mean first, then candidate order.
 
-The chosen model is refitted on ``splits.train`` (every row but the test part: the CV pool plus,
-with the dev/CV/test protocol, the dev rows) and scored once on ``splits.test``. Without a test
-set the result says so and only the cross-validated figures are reported.
+:func:`choose_model` is the rule as a pure function of per-model fold scores (no data, no test
+set, no context): the nested estimate re-runs it inside every outer fold.
+
+After the choice, the chosen model is refitted on ``splits.train`` (every row but the test part)
+and, only then and only here, the untouched test set is read (:mod:`workbench.stages._post_decision`):
+the chosen model's test metrics with a Wilson interval, and McNemar's test of the chosen model
+against the runner-up and against its default configuration, each fitted on the same rows.
+
+References
+----------
+.. [CB2015] G. Corani and A. Benavoli, "A Bayesian approach for comparing cross-validated
+   algorithms on multiple data sets", Machine Learning 100(2):285-304, 2015.
+.. [NB2003] C. Nadeau and Y. Bengio, "Inference for the generalization error", Machine Learning
+   52(3):239-281, 2003.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
-from pydantic import Field
+from numpy.typing import ArrayLike
+from pydantic import Field, field_validator
 
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
-from workbench.evaluation import FoldScores, ModelSpec, fit_predict_holdout
-from workbench.stages.significance import SignificanceResult, holdout_seed
-from workbench.stats import classification_scores, confusion_matrix, regression_scores
+from workbench.evaluation import FoldScores, ModelSpec
+from workbench.stages._decision_text import disagreement_text, reasoning_text, rule_text
+from workbench.stages._post_decision import TestSetEvaluation, evaluate_after_decision, is_default_config
+from workbench.stages._post_decision import per_class_table  # noqa: F401  (re-exported for error_analysis)
+from workbench.stages.significance import SignificanceResult
+from workbench.stats import HIGHER_IS_BETTER, adjust_pvalues, corrected_ttest, probability_not_worse
+from workbench.stats.intervals import corrected_cv_interval
 
 DEFAULT_COMPLEXITY = (
     "zero_r", "one_r", "naive_bayes", "logistic", "j48", "knn", "svm", "random_forest", "gradient_boosting", "mlp",
 )
-TEST_METRICS = ("accuracy", "kappa", "weighted_kappa", "quadratic_weighted_kappa", "balanced_accuracy", "macro_f1")
+#: ROPE half-widths used when the study sets none: one point (0.01) on the 0-1 scale of the
+#: proportion-like metrics. Error metrics (MAE, RMSE) are in the target's units and have no default.
+DEFAULT_ROPE: dict[str, float] = {
+    "accuracy": 0.01, "balanced_accuracy": 0.01, "macro_f1": 0.01, "kappa": 0.01, "weighted_kappa": 0.01,
+    "quadratic_weighted_kappa": 0.01, "r2": 0.01,
+}
 
 
 class DecisionParams(StageParams):
@@ -47,27 +79,201 @@ class DecisionParams(StageParams):
 
     Attributes
     ----------
+    rule
+        ``rope`` (default): simplest model practically equivalent to the best (Bayesian correlated
+        t-test with a ROPE); ``holm``: simplest model not significantly worse (paper 001). Both are
+        always computed and compared; this says which one chooses.
+    rope
+        Metric -> half-width of the region of practical equivalence, in the metric's units
+        (``{accuracy: 0.01}`` = one accuracy point). Merged over the defaults (0.01 for accuracy,
+        balanced accuracy, macro F1, the kappas and R^2); MAE/RMSE need a value when they decide.
+    min_probability
+        Posterior probability of "not practically worse than the best" a simpler model needs.
     metric
         Metric the best model is chosen on (default: the significance stage's primary metric).
     alpha
-        Level for "significantly worse than the best" (default: the significance stage's alpha).
-        Applied to ``p_vs_best`` of the significance ranking: corrected t-tests of every model
-        against the best, adjusted as one family with the significance stage's correction.
+        Level of the Holm rule (default: the significance stage's alpha); ``p <= alpha`` is
+        significantly worse, as Weka's tester decides.
     preference
         Labels in order of preference (simplest first); they come before every unlisted model.
     complexity
         Zoo names from simplest to most complex; unlisted zoo names rank after all of them.
+    mcnemar
+        After the choice, McNemar's test on the test set of the chosen model against the
+        runner-up and against its default configuration (classification with a test set).
     """
 
+    rule: Literal["rope", "holm"] = "rope"
+    rope: dict[str, float] = Field(default_factory=dict)
+    min_probability: float = Field(0.95, gt=0.5, lt=1)
     metric: str | None = None
     alpha: float | None = Field(None, gt=0, lt=1)
     preference: tuple[str, ...] = ()
     complexity: tuple[str, ...] = DEFAULT_COMPLEXITY
+    mcnemar: bool = True
+
+    @field_validator("rope")
+    @classmethod
+    def _check_rope(cls, value: dict[str, float]) -> dict[str, float]:
+        for metric, width in value.items():
+            if metric not in HIGHER_IS_BETTER:
+                raise ValueError(f"rope: unknown metric {metric!r}; expected one of {sorted(HIGHER_IS_BETTER)}")
+            if not (math.isfinite(width) and width >= 0):
+                raise ValueError(f"rope.{metric}: expected a finite half-width >= 0, got {width!r}")
+        return value
+
+    def rope_for(self, metric: str) -> float:
+        """The ROPE half-width of ``metric`` (study setting, else the default); ConfigError when neither."""
+        if metric in self.rope:
+            return float(self.rope[metric])
+        if metric in DEFAULT_ROPE:
+            return DEFAULT_ROPE[metric]
+        raise ConfigError(f"decision.rope.{metric}: no default region of practical equivalence for {metric!r} "
+                          f"(it is in the target's units); set e.g. decision: {{rope: {{{metric}: 1.0}}}}, "
+                          f"or decision: {{rule: holm}}")
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The outcome of :func:`choose_model`: the chosen model, the two rules' choices and why.
+
+    Attributes
+    ----------
+    chosen, best
+        The chosen label (by ``rule``) and the label with the best mean.
+    rope_choice, holm_choice
+        What each rule chooses.
+    rule, metric, higher_is_better, rope, min_probability, alpha, correction, n_folds
+        The settings the choice used (``n_folds`` = paired results per model).
+    candidates
+        One row per model, best mean first: ``mean`` with its corrected 95 % interval
+        (``ci_low``/``ci_high``), ``diff_vs_best`` (mean of model - best) with its interval,
+        ``p_vs_best`` (adjusted corrected t-test), ``significantly_worse``,
+        ``p_practically_worse`` (posterior mass beyond the ROPE), ``p_not_worse``, ``equivalent``,
+        ``is_default``, the simplicity keys and ``chosen``/``holm_choice``.
+    reasoning, agreement, rule_text
+        Why this model; whether and why the two rules disagree; the general rule.
+    """
+
+    chosen: str
+    best: str
+    rope_choice: str
+    holm_choice: str
+    rule: str
+    metric: str
+    higher_is_better: bool
+    rope: float
+    min_probability: float
+    alpha: float
+    correction: str
+    n_folds: int
+    candidates: pd.DataFrame
+    reasoning: str
+    agreement: str
+    rule_text: str
+
+    @property
+    def disagree(self) -> bool:
+        """True when the ROPE rule and the Holm rule choose different models."""
+        return self.rope_choice != self.holm_choice
+
+
+def complexity_key(label: str, spec: ModelSpec, params: DecisionParams) -> tuple[int, int, int]:
+    """Sort key of "simpler": (preference position, zoo complexity position, default=0/tuned=1)."""
+    pref = params.preference.index(label) if label in params.preference else len(params.preference)
+    zoo = params.complexity.index(spec.name) if spec.name in params.complexity else len(params.complexity)
+    return pref, zoo, 0 if is_default_config(label, spec) else 1
+
+
+def choose_model(scores: Mapping[str, ArrayLike], specs: Mapping[str, ModelSpec], params: DecisionParams, *,
+                 metric: str, test_train_ratio: float, correction: str = "holm",
+                 alpha: float | None = None) -> Choice:
+    """The decision rule as a pure function: per-model fold scores + specs + params -> the choice.
+
+    Parameters
+    ----------
+    scores
+        Label -> per-fold scores of ``metric`` on the same folds, in candidate order.
+    specs
+        Label -> ModelSpec (its zoo name and parameter overrides decide "simpler").
+    params
+        The decision parameters (rule, ROPE, minimum probability, simplicity order).
+    metric
+        Name of the scored metric (direction from :data:`~workbench.stats.HIGHER_IS_BETTER`).
+    test_train_ratio
+        ``n_test / n_train`` of the folds (both tests' Nadeau-Bengio correction).
+    correction, alpha
+        Multiple-comparison correction and level of the Holm rule; ``params.alpha`` wins when set.
+
+    Returns
+    -------
+    Choice
+    """
+    labels = list(scores)
+    if not labels:
+        raise ConfigError("stage 'decision': no candidate models to choose from")
+    missing = [lab for lab in labels if lab not in specs]
+    if missing:
+        raise ConfigError(f"stage 'decision': no ModelSpec for candidates {missing}")
+    level = params.alpha if params.alpha is not None else (alpha if alpha is not None else 0.05)
+    hib = HIGHER_IS_BETTER.get(metric, True)
+    sign = 1.0 if hib else -1.0
+    rope = params.rope_for(metric)
+    arrays = {lab: np.asarray(scores[lab], dtype=float).ravel() for lab in labels}
+    means = {lab: float(arrays[lab].mean()) for lab in labels}
+    best = sorted(labels, key=lambda lab: -sign * means[lab])[0]  # stable: candidate order on ties
+    others = [lab for lab in labels if lab != best]
+    tests = {lab: corrected_ttest(arrays[lab], arrays[best], test_train_ratio=test_train_ratio) for lab in others}
+    p_adj = dict(zip(others, adjust_pvalues([tests[lab].p_value for lab in others], correction), strict=True)) \
+        if others else {}
+    bayes = {lab: probability_not_worse(arrays[best], arrays[lab], rope=rope, test_train_ratio=test_train_ratio,
+                                        higher_is_better=hib) for lab in others}
+    rows = []
+    for order, lab in enumerate(labels):
+        ci = corrected_cv_interval(arrays[lab], test_train_ratio)
+        t = tests.get(lab)
+        p_worse = bayes[lab].p_a_better if lab in bayes else 0.0
+        key = complexity_key(lab, specs[lab], params)
+        rows.append({
+            "model": lab, "mean": means[lab], "ci_low": ci.low, "ci_high": ci.high,
+            "diff_vs_best": t.mean_diff if t else 0.0, "diff_ci_low": t.ci_low if t else 0.0,
+            "diff_ci_high": t.ci_high if t else 0.0, "p_vs_best": p_adj.get(lab, math.nan),
+            "significantly_worse": bool(lab in p_adj and p_adj[lab] <= level),
+            "p_practically_worse": p_worse, "p_not_worse": 1.0 - p_worse,
+            "equivalent": bool(lab == best or 1.0 - p_worse >= params.min_probability),
+            "is_default": is_default_config(lab, specs[lab]), "preference_rank": key[0], "complexity_rank": key[1],
+            "tuned": key[2], "_order": order,
+        })
+    cand = pd.DataFrame(rows)
+
+    def simplest(mask: pd.Series) -> str:
+        pool = cand[mask].assign(_neg_mean=lambda f: -sign * f["mean"])
+        pool = pool.sort_values(["preference_rank", "complexity_rank", "tuned", "_neg_mean", "_order"], kind="stable")
+        return str(pool["model"].iloc[0])
+
+    rope_choice = simplest(cand["equivalent"])
+    holm_choice = simplest(~cand["significantly_worse"])
+    chosen = rope_choice if params.rule == "rope" else holm_choice
+    cand["chosen"] = cand["model"] == chosen
+    cand["holm_choice"] = cand["model"] == holm_choice
+    cand["rope_choice"] = cand["model"] == rope_choice
+    cand = cand.drop(columns="_order").sort_values("mean", ascending=not hib, kind="stable").reset_index(drop=True)
+    n = int(arrays[best].size)
+    settings = dict(metric=metric, rope=rope, min_probability=params.min_probability, alpha=level,
+                    correction=correction, n_folds=n)
+    table = cand.set_index("model")
+    return Choice(
+        chosen=chosen, best=best, rope_choice=rope_choice, holm_choice=holm_choice, rule=params.rule,
+        higher_is_better=hib, candidates=cand,
+        reasoning=reasoning_text(table, chosen, best, params.rule, **settings),
+        agreement=disagreement_text(table, rope_choice, holm_choice, best, params.rule, **settings),
+        rule_text=rule_text(params.rule, params.preference, params.complexity, **settings), **settings,
+    )
 
 
 @dataclass(frozen=True)
 class DecisionResult:
-    """The chosen model, why, and its one evaluation on the untouched test set.
+    """The chosen model, why, and its one evaluation on the untouched test set (after the choice).
 
     Attributes
     ----------
@@ -79,24 +285,24 @@ class DecisionResult:
         The chosen model fitted on ``splits.train`` (picklable scikit-learn estimator).
     fold_scores
         The chosen model's FoldScores on the shared folds (out-of-fold predictions).
-    candidates
-        One row per candidate: mean, std, p_vs_best, not_worse, is_default, complexity key, chosen.
-    reasoning, rule
-        Plain-text explanation of this choice, and the general rule.
+    choice
+        The full :class:`Choice` (both rules, posterior probabilities, intervals, reasons).
+    candidates, reasoning, rule
+        ``choice.candidates``, ``choice.reasoning`` and ``choice.rule_text``.
     metric, alpha
         What "best" and "significantly worse" were judged on.
     has_test
         Whether the protocol has an untouched test set.
-    test_metrics
-        Accuracy, kappa, weighted kappas, balanced accuracy, macro F1 on the test set (None without).
-    test_confusion
-        Counts, true class (rows) x predicted class (columns), or None.
-    per_class
-        Per-class precision, recall, F1 and support on the test set, or None.
-    test_predictions, test_rows
-        Predicted labels and their row positions, or None.
+    test_metrics, test_confusion, per_class, test_predictions, test_rows
+        The chosen model on the test set (None without one): metrics, counts (true x predicted),
+        per-class precision/recall/F1, predicted labels and their row positions.
+    post_decision
+        The post-decision test-set step: per-model test figures with Wilson intervals (chosen,
+        runner-up, default configuration) and McNemar's tests (None without a test set).
     cv_summary
         Mean and std over the shared folds of the chosen model's metrics.
+    cv_intervals
+        Metric -> ``[low, high]`` corrected 95 % interval of the chosen model's CV mean.
     tuned_vs_default
         Rows of the significance pairs table comparing each tuned model with its default, or None.
     """
@@ -107,6 +313,7 @@ class DecisionResult:
     features: tuple[str, ...]
     estimator: Any
     fold_scores: FoldScores
+    choice: Choice
     candidates: pd.DataFrame
     reasoning: str
     rule: str
@@ -118,35 +325,11 @@ class DecisionResult:
     per_class: pd.DataFrame | None = None
     test_predictions: np.ndarray | None = None
     test_rows: np.ndarray | None = None
+    post_decision: TestSetEvaluation | None = None
     cv_summary: dict[str, float] = field(default_factory=dict)
+    cv_intervals: dict[str, list[float]] = field(default_factory=dict)
     tuned_vs_default: pd.DataFrame | None = None
     notes: tuple[str, ...] = ()
-
-
-def is_default_config(label: str, spec: ModelSpec) -> bool:
-    """A default configuration: no parameter overrides and not labelled as tuned."""
-    return not spec.params and "(tuned)" not in label
-
-
-def complexity_key(label: str, spec: ModelSpec, params: DecisionParams) -> tuple[int, int, int]:
-    """Sort key of "simpler": (preference position, zoo complexity position, default=0/tuned=1)."""
-    pref = params.preference.index(label) if label in params.preference else len(params.preference)
-    zoo = params.complexity.index(spec.name) if spec.name in params.complexity else len(params.complexity)
-    return pref, zoo, 0 if is_default_config(label, spec) else 1
-
-
-def per_class_table(cm: np.ndarray, classes: tuple[str, ...]) -> pd.DataFrame:
-    """Precision (column-wise), recall (row-wise), F1 and support from a confusion matrix (rows = truth)."""
-    cm = np.asarray(cm, dtype=float)
-    diag = np.diag(cm)
-    support = cm.sum(axis=1)
-    predicted = cm.sum(axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        precision = np.where(predicted > 0, diag / predicted, np.nan)
-        recall = np.where(support > 0, diag / support, np.nan)
-        f1 = np.where(support + predicted > 0, 2 * diag / (support + predicted), np.nan)
-    return pd.DataFrame({"class": list(classes), "precision": precision, "recall": recall, "f1": f1,
-                         "support": support.astype(int), "predicted": predicted.astype(int)})
 
 
 def _tuned_vs_default(sig: SignificanceResult, tuning: Any) -> pd.DataFrame | None:
@@ -169,121 +352,30 @@ def _tuned_vs_default(sig: SignificanceResult, tuning: Any) -> pd.DataFrame | No
     return pd.concat(rows, ignore_index=True) if rows else None
 
 
-@dataclass(frozen=True)
-class _RefitJob:
-    spec: ModelSpec
-    dataset: Any
-    train: np.ndarray
-    test: np.ndarray
-    seed: int
-    features: tuple[str, ...]
-
-
-def _refit_job(job: _RefitJob):
-    return fit_predict_holdout(job.spec, job.dataset, job.train, job.test, seed=job.seed, features=job.features)
-
-
-def _refit(ctx, spec: ModelSpec, train, test, seed: int, features: tuple[str, ...]):
-    """The final fit, through the executor (a worker's capped thread pool; a Dask worker when scaled out)."""
-    job = _RefitJob(spec, ctx.dataset, np.asarray(train), np.asarray(test), seed, tuple(features))
-    return ctx.executor.map(_refit_job, [job])[0]
-
-
-@stage("decision", version=1, params=DecisionParams)
+@stage("decision", version=2, params=DecisionParams)
 def decision(ctx, params: DecisionParams, *, significance: SignificanceResult, tuning=None) -> DecisionResult:
-    """Best model unless a simpler one is not significantly worse; refit on train, score once on test."""
-    ds, splits = ctx.dataset, ctx.splits
+    """Simplest model practically equivalent to the best (ROPE; Holm beside it); then the test set, once."""
     sig = significance
     metric = params.metric or sig.metric
     if metric not in sig.comparisons:
         raise ConfigError(f"decision.metric: expected one of the significance stage's metrics "
                           f"{list(sig.comparisons)}, got {metric!r}")
-    alpha = params.alpha if params.alpha is not None else sig.alpha
-    comp = sig.comparisons[metric]
-    ranking = comp.ranking
-    best = comp.best
-    sign = 1.0 if comp.higher_is_better else -1.0
-
-    rows = []
-    for order, lab in enumerate(sig.labels):
-        p = float(ranking.loc[lab, "p_vs_best"])
-        not_worse = lab == best or (not math.isnan(p) and p >= alpha)
-        key = complexity_key(lab, sig.specs[lab], params)
-        rows.append({"model": lab, "mean": float(ranking.loc[lab, "mean"]), "std": float(ranking.loc[lab, "std"]),
-                     "p_vs_best": p, "not_worse": not_worse, "is_default": is_default_config(lab, sig.specs[lab]),
-                     "preference_rank": key[0], "complexity_rank": key[1], "tuned": key[2], "_order": order})
-    cand = pd.DataFrame(rows)
-    eligible = cand[cand["not_worse"]].copy()
-    eligible["_neg_mean"] = -sign * eligible["mean"]
-    eligible = eligible.sort_values(["preference_rank", "complexity_rank", "tuned", "_neg_mean", "_order"],
-                                    kind="stable")
-    chosen = str(eligible["model"].iloc[0])
-    cand["chosen"] = cand["model"] == chosen
-    cand = cand.drop(columns="_order").sort_values("mean", ascending=not comp.higher_is_better,
-                                                   kind="stable").reset_index(drop=True)
-
-    others = [m for m in eligible["model"] if m != chosen]
-    b_row = cand.set_index("model").loc[best]
-    if chosen == best:
-        reasoning = (f"'{best}' has the best mean {metric} ({b_row['mean']:.4f}) and no simpler model is within "
-                     f"reach: every simpler candidate is significantly worse (Holm-adjusted corrected t-test, "
-                     f"alpha = {alpha:g}).")
-        if others:
-            reasoning += f" Not significantly worse but more complex: {', '.join(others)}."
-    else:
-        c_row = cand.set_index("model").loc[chosen]
-        reasoning = (f"'{best}' has the best mean {metric} ({b_row['mean']:.4f}), but '{chosen}' "
-                     f"({c_row['mean']:.4f}) is not significantly worse (adjusted p = {c_row['p_vs_best']:.4g} "
-                     f">= alpha = {alpha:g}, corrected resampled t-test, {sig.correction}) and is simpler, so "
-                     f"'{chosen}' is chosen (as paper 001 kept default J48 over its tuned variant).")
-    rule = ("Among the models not significantly worse than the best by mean "
-            f"{metric} ({sig.correction}-adjusted corrected resampled t-test against the best, alpha = {alpha:g}), "
-            "choose the simplest: first by the 'preference' list"
-            + (f" ({', '.join(params.preference)})" if params.preference else " (empty)")
-            + ", then by zoo complexity " + " < ".join(params.complexity)
-            + " (unlisted models last), then a default configuration before its tuned variant, then the better mean.")
-
-    spec = sig.specs[chosen]
-    fs = sig.scores[chosen]
-    features = tuple(fs.features)
+    choice = choose_model({lab: sig.scores[lab].metrics[metric] for lab in sig.labels}, sig.specs, params,
+                          metric=metric, test_train_ratio=sig.test_train_ratio, correction=sig.correction,
+                          alpha=sig.alpha)
+    # Only now, with the choice fixed, is the test set read.
+    estimator, post, notes = evaluate_after_decision(ctx, sig, choice, mcnemar=params.mcnemar)
+    fs = sig.scores[choice.chosen]
     cv_summary = {f"{m}_{k}": (fs.mean(m) if k == "mean" else fs.std(m)) for m in fs.metrics for k in ("mean", "std")}
-    notes = list()
-    seed = holdout_seed(ctx, chosen)
-    test = splits.test
-    has_test = test is not None and len(test) > 0
-    if has_test:
-        est, pred, value, _ = _refit(ctx, spec, splits.train, test, seed, features)
-        pred = np.asarray(pred, dtype=object)
-        y_test = ds.y[test]
-        if ds.task == "classification":
-            classes = tuple(ds.classes)
-            scores = classification_scores(y_test, pred, classes)
-            test_metrics = {k: float(scores[k]) for k in TEST_METRICS}
-            if value is not None:
-                test_metrics.update(regression_scores(ds.y_continuous[test], value))
-            cm = confusion_matrix(y_test, pred, classes)
-            test_confusion = pd.DataFrame(cm, index=pd.Index(classes, name="true"),
-                                          columns=pd.Index(classes, name="predicted"))
-            per_class = per_class_table(cm, classes)
-        else:
-            test_metrics = regression_scores(y_test, np.asarray(pred, float))
-            test_confusion = per_class = None
-        notes.append(f"Refitted '{chosen}' on the {len(splits.train)} training rows and evaluated once on the "
-                     f"{len(test)} untouched test rows.")
-    else:
-        # No test part: fit the deployable model on every CV row; fit_predict_holdout predicts at least one
-        # row, which is discarded (it is not a test score).
-        train = splits.train
-        est, _, _, _ = _refit(ctx, spec, train, train[:1], seed, features)
-        pred = test_metrics = test_confusion = per_class = None
-        notes.append(f"The '{splits.protocol}' protocol has no untouched test set: the final model is fitted on all "
-                     f"{len(train)} CV rows and only cross-validated figures are reported.")
-
+    cv_intervals = {m: corrected_cv_interval(v, sig.test_train_ratio).as_list() for m, v in fs.metrics.items()
+                    if len(v) > 1}
     return DecisionResult(
-        chosen=chosen, best=best, spec=spec, features=features, estimator=est, fold_scores=fs, candidates=cand,
-        reasoning=reasoning, rule=rule, metric=metric, alpha=alpha, has_test=has_test, test_metrics=test_metrics,
-        test_confusion=test_confusion, per_class=per_class, test_predictions=pred,
-        test_rows=None if not has_test else np.asarray(test), cv_summary=cv_summary,
+        chosen=choice.chosen, best=choice.best, spec=sig.specs[choice.chosen], features=tuple(fs.features),
+        estimator=estimator, fold_scores=fs, choice=choice, candidates=choice.candidates, reasoning=choice.reasoning,
+        rule=choice.rule_text, metric=metric, alpha=choice.alpha, has_test=post is not None,
+        test_metrics=post.test_metrics if post else None, test_confusion=post.confusion if post else None,
+        per_class=post.per_class if post else None, test_predictions=post.predictions if post else None,
+        test_rows=post.rows if post else None, post_decision=post, cv_summary=cv_summary, cv_intervals=cv_intervals,
         tuned_vs_default=_tuned_vs_default(sig, tuning), notes=tuple(notes),
     )
 

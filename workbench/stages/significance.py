@@ -8,10 +8,14 @@ same folds. On those paired scores the stage runs
   folds), Holm-corrected as one family, tabulated as a win/tie/loss matrix (Weka Experimenter's
   ``v``/``*`` marks against a baseline are kept too) and a ranking with the group of models
   statistically indistinguishable from the best (:func:`~workbench.stats.rank_models`);
-- McNemar's test [Diet1998]_ on the untouched test set when the protocol has one: each model is
-  fitted once on ``splits.train`` and predicts ``splits.test``, so the predictions are paired;
+- beside every p the effect size: the mean difference with its 95 % corrected interval (pairs)
+  and each model's mean with its corrected repeated-CV interval (ranking,
+  :func:`~workbench.stats.intervals.corrected_cv_interval`);
 - optionally Alpaydin's 5x2cv F-test [Alp1999]_, which needs its own five repetitions of
   2-fold CV over the pool rows (10 extra fits per model, hence off by default).
+
+The untouched test set is **not** read here: McNemar's test and every per-model test figure come
+after the decision (:mod:`workbench.stages._post_decision`), so the choice cannot depend on them.
 
 A regressor in ``models`` is discretised onto the classes by
 :func:`~workbench.evaluation.cross_validate`, so classifier-vs-regressor pairs go through the
@@ -21,8 +25,6 @@ References
 ----------
 .. [NB2003] C. Nadeau and Y. Bengio, "Inference for the generalization error", Machine
    Learning 52(3):239-281, 2003.
-.. [Diet1998] T. G. Dietterich, "Approximate statistical tests for comparing supervised
-   classification learning algorithms", Neural Computation 10(7):1895-1923, 1998.
 .. [Alp1999] E. Alpaydin, "Combined 5 x 2 cv F test for comparing supervised classification
    learning algorithms", Neural Computation 11(8):1885-1892, 1999.
 """
@@ -36,7 +38,7 @@ from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 from sklearn.model_selection import RepeatedKFold, RepeatedStratifiedKFold, StratifiedGroupKFold
 
 from workbench.data.splits import Fold, Splits
@@ -48,27 +50,20 @@ from workbench.evaluation import (
     ModelSpec,
     complete_folds_many,
     cross_validate_many,
-    fit_predict_holdout,
     model_label,
 )
 from workbench.evaluation.models import coerce_models
 from workbench.stats import (
     HIGHER_IS_BETTER,
     WinTieLoss,
-    adjust_pvalues,
     all_pairs,
     baseline_marks,
     corrected_ttest,
     five_by_two_f_test,
-    mcnemar_test,
     rank_models,
     win_tie_loss_from_pairs,
 )
-
-MCNEMAR_COLUMNS = [
-    "model_a", "model_b", "accuracy_a", "accuracy_b", "b", "c", "statistic", "p", "p_adjusted",
-    "significant", "winner", "method", "n",
-]
+from workbench.stats.intervals import corrected_cv_interval
 
 
 class SignificanceParams(StageParams):
@@ -81,7 +76,7 @@ class SignificanceParams(StageParams):
         and added to the candidates from ``baselines``/``tuning``. A regressor is discretised
         onto the classes.
     metric
-        Primary metric: decides the "best" model, the ranking and the McNemar/decision context.
+        Primary metric: decides the "best" model, the ranking and the decision's default metric.
     extra_metrics
         Further metrics the whole all-pairs analysis is repeated on (paper 001 reports kappa
         next to accuracy). A metric some candidate lacks is skipped with a note.
@@ -92,8 +87,6 @@ class SignificanceParams(StageParams):
     baseline
         Model the Weka-style ``v``/``*`` marks are relative to (default: the first candidate,
         as Weka's first column).
-    mcnemar
-        Run McNemar's test on the held-out test set (only when the protocol has one).
     five_by_two
         Run Alpaydin's 5x2cv F-test on its own 5 x 2-fold CV of the pool rows (10 fits per model).
     """
@@ -104,13 +97,24 @@ class SignificanceParams(StageParams):
     alpha: float = Field(0.05, gt=0, lt=1)
     correction: Literal["holm", "bonferroni", "bh", "none"] = "holm"
     baseline: str | None = None
-    mcnemar: bool = True
     five_by_two: bool = False
 
     @field_validator("models", mode="before")
     @classmethod
     def _coerce_models(cls, value: Any) -> Any:
         return coerce_models(value)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _moved_keys(cls, data: Any) -> Any:
+        # McNemar moved to the decision stage (the test set is read once, after the choice). An old
+        # ``mcnemar: false`` asks for what is now always so; ``true`` is an error that says where it went.
+        if isinstance(data, dict) and "mcnemar" in data:
+            if data["mcnemar"] is not False:
+                raise ValueError("'mcnemar' moved to the decision stage (decision: {mcnemar: true}): the test set "
+                                 "is read once, after the decision; remove significance.mcnemar")
+            data = {k: v for k, v in data.items() if k != "mcnemar"}
+        return data
 
 
 @dataclass(frozen=True)
@@ -122,12 +126,14 @@ class MetricComparison:
     metric, higher_is_better
         The per-fold score compared and its direction.
     pairs
-        :func:`~workbench.stats.all_pairs` table (corrected t-test, adjusted p, winner).
+        :func:`~workbench.stats.all_pairs` table (corrected t-test, adjusted p, winner) with the 95 %
+        corrected interval of ``mean_diff`` (``ci_low``, ``ci_high``) beside ``p``.
     wtl
         Win/tie/loss matrix and counts built from ``pairs``.
     ranking
-        :func:`~workbench.stats.rank_models` table (best first; ``p_vs_best`` adjusted over the
-        ``m - 1`` comparisons with the best; ``in_best_group``; ``letters``).
+        :func:`~workbench.stats.rank_models` table (best first; ``mean`` with its corrected 95 %
+        interval ``ci_low``/``ci_high``; ``p_vs_best`` adjusted over the ``m - 1`` comparisons with
+        the best; ``in_best_group``; ``letters``).
     marks
         Weka-style marks against ``baseline``: ``"v"`` significantly better, ``"*"`` worse.
     best
@@ -163,18 +169,12 @@ class SignificanceResult:
         The settings the tests used.
     comparisons
         Metric name -> :class:`MetricComparison` (the primary metric first).
-    mcnemar
-        McNemar table over all pairs on the test set (Holm-adjusted), or None.
-    test_predictions
-        Label -> predicted class labels on ``splits.test`` (McNemar's inputs), or empty.
-    test_rows
-        Row positions of the test set, or None.
     five_by_two
         Metric -> all-pairs table of the 5x2cv F-test, or empty.
     five_by_two_scores
         Label -> metric -> (5, 2) per-fold scores of the 5x2 CV.
     timings
-        Seconds spent per step (``collect``, ``tests``, ``mcnemar``, ``five_by_two``).
+        Seconds spent per step (``collect``, ``tests``, ``five_by_two``).
     notes
         What was reused, refitted or skipped, and why.
     """
@@ -188,9 +188,6 @@ class SignificanceResult:
     correction: str
     test_train_ratio: float
     comparisons: dict[str, MetricComparison]
-    mcnemar: pd.DataFrame | None = None
-    test_predictions: dict[str, np.ndarray] = field(default_factory=dict)
-    test_rows: np.ndarray | None = None
     five_by_two: dict[str, pd.DataFrame] = field(default_factory=dict)
     five_by_two_scores: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
@@ -203,7 +200,7 @@ class SignificanceResult:
 
 
 def holdout_seed(ctx: Any, label: str) -> int:
-    """Seed of the single train -> test fit of a model (shared by McNemar here and the decision's refit)."""
+    """Seed of the single train -> test fit of a model (the decision's refit and its post-decision fits)."""
     return ctx.seed_for("holdout", label)
 
 
@@ -249,37 +246,31 @@ def _compare(scores: dict[str, FoldScores], metric: str, params: SignificancePar
     hib = HIGHER_IS_BETTER.get(metric, True)
     per_fold = {label: fs.metrics[metric] for label, fs in scores.items()}
     kw = dict(test_train_ratio=ratio)
-    pairs = all_pairs(per_fold, corrected_ttest, params.alpha, params.correction, hib, **kw)
+    pairs = _with_intervals(all_pairs(per_fold, corrected_ttest, params.alpha, params.correction, hib, **kw),
+                            per_fold, ratio)
     wtl = win_tie_loss_from_pairs(pairs, list(per_fold))
     ranking = rank_models(per_fold, corrected_ttest, params.alpha, params.correction, hib, **kw)
+    ci = {m: corrected_cv_interval(per_fold[m], ratio) for m in ranking.index}
+    ranking.insert(ranking.columns.get_loc("mean") + 1, "ci_low", [ci[m].low for m in ranking.index])
+    ranking.insert(ranking.columns.get_loc("ci_low") + 1, "ci_high", [ci[m].high for m in ranking.index])
     marks = baseline_marks(per_fold, baseline, corrected_ttest, params.alpha, params.correction, hib, **kw)
     best = str(ranking.index[0])
     group = tuple(str(m) for m in ranking.index[ranking["in_best_group"].to_numpy()])
     return MetricComparison(metric, hib, pairs, wtl, ranking, marks, baseline, best, group)
 
 
-def _holdout_job(job: tuple) -> tuple[np.ndarray, float]:
-    spec, dataset, train, test, seed, features = job
-    _, pred, _, (fit_s, _) = fit_predict_holdout(spec, dataset, train, test, seed=seed, features=features)
-    return np.asarray(pred, dtype=object), fit_s
-
-
-def _mcnemar_table(y_test: np.ndarray, preds: dict[str, np.ndarray], params: SignificanceParams) -> pd.DataFrame:
-    labels = list(preds)
-    rows = []
-    for i, a in enumerate(labels):
-        for b in labels[i + 1:]:
-            res = mcnemar_test(y_test, preds[a], preds[b])
-            rows.append([a, b, float(np.mean(preds[a] == y_test)), float(np.mean(preds[b] == y_test)),
-                         res.b, res.c, res.statistic, res.p_value, np.nan, False, None, res.method, res.n])
-    table = pd.DataFrame(rows, columns=MCNEMAR_COLUMNS)
-    if len(table):
-        table["p_adjusted"] = adjust_pvalues(table["p"].to_numpy(), params.correction)
-        table["significant"] = table["p_adjusted"] < params.alpha
-        winner = np.where(table["b"] > table["c"], table["model_a"], table["model_b"]).astype(object)
-        winner[~table["significant"].to_numpy() | (table["b"] == table["c"]).to_numpy()] = None
-        table["winner"] = pd.Series(winner, index=table.index, dtype=object)
-    return table
+def _with_intervals(pairs: pd.DataFrame, per_fold: Mapping[str, np.ndarray], ratio: float) -> pd.DataFrame:
+    """``ci_low``/``ci_high``: the corrected t-test's 95 % interval of ``mean(a - b)``, placed beside ``mean_diff``."""
+    lows, highs = [], []
+    for a, b in zip(pairs["model_a"], pairs["model_b"], strict=True):
+        res = corrected_ttest(per_fold[a], per_fold[b], test_train_ratio=ratio)
+        lows.append(res.ci_low)
+        highs.append(res.ci_high)
+    out = pairs.copy()
+    at = out.columns.get_loc("mean_diff") + 1
+    out.insert(at, "ci_low", lows)
+    out.insert(at + 1, "ci_high", highs)
+    return out
 
 
 def five_by_two_splits(ctx: Any) -> Splits:
@@ -346,10 +337,10 @@ def _reuse_wrapper_scores(scores: dict[str, FoldScores], specs: dict[str, ModelS
     return reused
 
 
-@stage("significance", version=2, params=SignificanceParams)
+@stage("significance", version=3, params=SignificanceParams)
 def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None,
                  wrapper_selection=None) -> SignificanceResult:
-    """Corrected resampled t-tests (Holm), win/tie/loss, best group, McNemar and 5x2cv F over all candidates."""
+    """Corrected resampled t-tests (Holm) with intervals, win/tie/loss, best group and 5x2cv F (no test set)."""
     ds, splits = ctx.dataset, ctx.splits
     notes: list[str] = []
     timings: dict[str, float] = {}
@@ -425,24 +416,6 @@ def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None
         comparisons[metric] = _compare(scores, metric, params, ratio, baseline)
     timings["tests"] = time.perf_counter() - t1
 
-    mcnemar = None
-    test_predictions: dict[str, np.ndarray] = {}
-    if params.mcnemar and splits.test is not None and ds.task == "classification":
-        t2 = time.perf_counter()
-        jobs = [(specs[lab], ds, splits.train, splits.test, holdout_seed(ctx, lab), scores[lab].features)
-                for lab in labels]
-        with ctx.progress.task("significance: fitting on train for McNemar", len(jobs)) as advance:
-            outputs = ctx.executor.map(_holdout_job, jobs, on_done=advance)
-        test_predictions = {lab: out[0] for lab, out in zip(labels, outputs, strict=True)}
-        y_test = np.asarray(ds.y[splits.test], dtype=object)
-        mcnemar = _mcnemar_table(y_test, test_predictions, params)
-        timings["mcnemar"] = time.perf_counter() - t2
-        notes.append(f"McNemar: every model fitted once on the {len(splits.train)} training rows and evaluated on the "
-                     f"{len(splits.test)} untouched test rows; p-values {params.correction}-adjusted over "
-                     f"{len(mcnemar)} pairs.")
-    elif params.mcnemar and splits.test is None:
-        notes.append(f"McNemar skipped: the '{splits.protocol}' protocol has no held-out test set.")
-
     five: dict[str, pd.DataFrame] = {}
     five_scores: dict[str, dict[str, np.ndarray]] = {}
     if params.five_by_two:
@@ -463,9 +436,7 @@ def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None
 
     return SignificanceResult(
         labels=labels, scores=scores, specs=specs, source=source, metric=params.metric, alpha=params.alpha,
-        correction=params.correction, test_train_ratio=ratio, comparisons=comparisons, mcnemar=mcnemar,
-        test_predictions=test_predictions, test_rows=None if splits.test is None else np.asarray(splits.test),
-        five_by_two=five, five_by_two_scores=five_scores, timings=timings, notes=tuple(notes),
+        correction=params.correction, test_train_ratio=ratio, comparisons=comparisons, five_by_two=five, five_by_two_scores=five_scores, timings=timings, notes=tuple(notes),
     )
 
 

@@ -4,7 +4,11 @@ Pure functions of numbers: no I/O, no randomness. Bad input raises
 :class:`workbench.errors.UserError` naming the parameter.
 """
 
-from workbench.stats.bayesian_ttest import BayesianTTestResult, bayesian_correlated_ttest, probability_not_worse
+from workbench.stats.bayesian_ttest import (
+    BayesianTTestResult,
+    bayesian_correlated_ttest,
+    probability_not_worse,
+)
 from workbench.stats.comparison_matrix import (
     WinTieLoss,
     baseline_marks,

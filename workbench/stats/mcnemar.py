@@ -12,14 +12,17 @@ References
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy import stats
 from statsmodels.stats.contingency_tables import mcnemar as _sm_mcnemar
 
 from workbench.errors import UserError
+from workbench.stats.intervals import Interval
 
 McNemarMethod = Literal["exact", "chi2_corrected", "chi2"]
 
@@ -168,3 +171,31 @@ def mcnemar_test(
     return mcnemar_from_counts(
         n_b, n_c, n=truth.size, exact=exact, exact_below=exact_below, correction=correction
     )
+
+
+def paired_difference_interval(b: int, c: int, n: int, level: float = 0.95) -> Interval:
+    r"""Wald interval for the difference of two accuracies on the same ``n`` test cases.
+
+    With ``b`` cases only model A got right and ``c`` only model B got right, the difference of
+    accuracies is ``d = (b - c) / n`` and, for matched pairs [Agr2002]_ (section 10.1.1, eq. 10.1),
+
+    .. math:: \widehat{\mathrm{Var}}(d) = \frac{(b + c)/n - ((b - c)/n)^2}{n},
+              \qquad d \pm z_{1 - a/2} \sqrt{\widehat{\mathrm{Var}}(d)} .
+
+    Shown beside McNemar's p: the effect size of the same comparison.
+
+    References
+    ----------
+    .. [Agr2002] A. Agresti, *Categorical Data Analysis*, 2nd ed., Wiley, 2002.
+    """
+    for name, value in (("b", b), ("c", c), ("n", n)):
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+            raise UserError(f"parameter {name!r}: expected a non-negative integer count, got {value!r}")
+    if n == 0 or b + c > n:
+        raise UserError(f"parameter 'n': expected n > 0 test cases and b + c <= n, got b={b}, c={c}, n={n}")
+    if not 0.0 < level < 1.0:
+        raise UserError(f"level: expected a confidence level strictly between 0 and 1, got {level!r}")
+    d = (b - c) / n
+    se = math.sqrt(max((b + c) / n - d * d, 0.0) / n)
+    half = float(stats.norm.ppf(0.5 + level / 2.0)) * se
+    return Interval(d, d - half, d + half, level, "Wald, matched pairs (Agresti 2002)", int(n))
