@@ -1,4 +1,4 @@
-"""Significance section: tables carry the result's numbers; the heatmap colours outcomes and shows adjusted p."""
+"""Significance section: tables carry the result's numbers and intervals; the heatmap shows adjusted p."""
 
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ def _tables(section):
     return {b.title: b for b in section.blocks if isinstance(b, Table)}
 
 
-def test_pairs_ranking_and_mcnemar_tables_equal_the_result(section):
+def test_pairs_and_ranking_tables_equal_the_result_with_intervals_and_no_mcnemar(section):
     res, sec = section
     tables = _tables(sec)
     pairs = tables["All pairs on accuracy"].frame
@@ -36,8 +36,10 @@ def test_pairs_ranking_and_mcnemar_tables_equal_the_result(section):
     ranking = tables["Ranking on accuracy"].frame
     assert list(ranking["model"]) == list(res.primary.ranking.index)
     assert (ranking["best_group"] == "★").sum() == len(res.primary.best_group)
-    mc = tables["McNemar on the test set"].frame
-    assert list(mc["b"]) == list(res.mcnemar["b"])
+    assert np.allclose(pairs["ci_low"], res.primary.pairs["ci_low"])
+    assert list(pairs.columns[2:5]) == ["mean_diff", "ci_low", "ci_high"]
+    assert np.allclose(ranking["ci_high"], res.primary.ranking["ci_high"])
+    assert not any("McNemar" in title for title in tables)  # the test set is read after the decision
     assert "All pairs on kappa" in tables
     assert any(isinstance(b, Text) and b.kind == "verdict" and res.primary.best in b.text for b in sec.blocks)
 

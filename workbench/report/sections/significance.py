@@ -1,4 +1,4 @@
-"""Report section of the significance stage: win/tie/loss heatmap, pairs, ranking, McNemar, 5x2cv."""
+"""Report section of the significance stage: win/tie/loss heatmap, pairs and ranking with intervals, 5x2cv."""
 
 from __future__ import annotations
 
@@ -61,23 +61,21 @@ def info(result: SignificanceResult, rc: ReportContext) -> Section:
                                      f"{result.correction}-adjusted p."))
         blocks.append(Table(f"All pairs on {metric}", pairs_frame(comp),
                             caption="Corrected resampled t-test (Nadeau & Bengio) on the shared folds; mean_diff "
-                                    "= mean(a - b); p_adjusted over all pairs."))
+                                    "= mean(a - b) with its corrected 95 % interval (ci_low, ci_high) beside p; "
+                                    "p_adjusted over all pairs."))
         blocks.append(Table(f"Ranking on {metric}", ranking_frame(comp),
-                            caption=f"★ = in the group not significantly different from the best; "
+                            caption=f"mean with its corrected 95 % interval (Nadeau-Bengio); "
+                                    f"★ = in the group not significantly different from the best; "
                                     f"p_vs_best adjusted over the comparisons with the best; letters: compact "
                                     f"letter display over all pairs; mark vs '{comp.baseline}': v better, * worse.",
                             highlight_max=("mean",)))
-    if result.mcnemar is not None:
-        mc = result.mcnemar.copy()
-        mc["winner"] = mc["winner"].map(lambda w: w if isinstance(w, str) else "")
-        blocks.append(Table("McNemar on the test set", mc,
-                            caption="Each model fitted once on the training rows, predictions on the untouched "
-                                    "test rows; b = a right & b wrong, c = a wrong & b right."))
     for metric, table in result.five_by_two.items():
         frame = table.copy()
         frame["winner"] = frame["winner"].map(lambda w: w if isinstance(w, str) else "")
         blocks.append(Table(f"5x2cv F-test on {metric}", frame.rename(columns={"t": "F"}),
                             caption="Alpaydin's combined 5x2cv F-test on its own 5 repetitions of 2-fold CV."))
+    blocks.append(Text("The test set is not read here: McNemar's test and every test-set figure come after the "
+                       "decision (Decision section, post-decision)."))
     for note in result.notes:
         blocks.append(Text(note))
     summary = f"best {primary.best}; best group: {', '.join(primary.best_group)}"
