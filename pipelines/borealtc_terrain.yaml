@@ -54,7 +54,7 @@ stages:
     search:
       j48: {model: j48, n_trials: 20}
     inner_folds: 3
-  significance: {metric: accuracy, mcnemar: true}
+  significance: {metric: accuracy}
   decision: {}
   error_analysis: {}
   protocol_comparison:          # the same models under the published folds and grouped-by-run folds

@@ -30,7 +30,7 @@ stages:
     search:
       j48: {model: j48, n_trials: 100}
     inner_folds: 3
-  significance: {metric: accuracy, mcnemar: true}
+  significance: {metric: accuracy}
   decision: {}
   error_analysis: {}
 report:

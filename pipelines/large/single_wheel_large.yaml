@@ -49,7 +49,7 @@ stages:
     search:
       j48: {model: j48, n_trials: 15}
     inner_folds: 3
-  significance: {metric: accuracy, mcnemar: true}
+  significance: {metric: accuracy}
   decision: {}
   error_analysis: {}
 report:
