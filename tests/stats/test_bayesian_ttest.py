@@ -39,6 +39,9 @@ def test_posterior_of_a_small_case_equals_the_hand_computation():
     assert res.p_a_better == pytest.approx(p_a, abs=1e-9)
     assert res.p_b_better == pytest.approx(p_b, abs=1e-9)
     assert res.p_rope == pytest.approx(1.0 - p_a - p_b, abs=1e-9)
+    # baycomp's own entry point on the same case (one run of 5 folds: n_test/n_train = 1/4), differences A - B
+    left, rope_p, right = baycomp.two_on_single(B, A, rope=0.01, runs=1)
+    assert (left, rope_p, right) == pytest.approx((p_b, 1.0 - p_a - p_b, p_a), abs=1e-6)
     # the hand figures themselves: t = -1.0541 and -3.1623
     assert p_a == pytest.approx(0.824, abs=1e-3) and p_b == pytest.approx(0.0171, abs=1e-3)
 
