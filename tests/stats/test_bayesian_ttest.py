@@ -1,10 +1,14 @@
-"""Bayesian correlated t-test: a posterior computed by hand, and baycomp's own entry point."""
+"""Bayesian correlated t-test: a posterior computed by hand, and baycomp's own outputs on the same cases.
+
+The ``BAYCOMP`` figures were computed by ``baycomp`` 1.0.3 (``baycomp.two_on_single``, with numpy
+2.4 / scipy 1.17) on the arrays below; baycomp is not a dependency (see the module docstring of
+:mod:`workbench.stats.bayesian_ttest`), so its outputs are kept here as golden values.
+"""
 
 from __future__ import annotations
 
 import math
 
-import baycomp
 import numpy as np
 import pytest
 
@@ -39,23 +43,41 @@ def test_posterior_of_a_small_case_equals_the_hand_computation():
     assert res.p_a_better == pytest.approx(p_a, abs=1e-9)
     assert res.p_b_better == pytest.approx(p_b, abs=1e-9)
     assert res.p_rope == pytest.approx(1.0 - p_a - p_b, abs=1e-9)
-    # baycomp's own entry point on the same case (one run of 5 folds: n_test/n_train = 1/4), differences A - B
-    left, rope_p, right = baycomp.two_on_single(B, A, rope=0.01, runs=1)
+    # baycomp on the same case (one run of 5 folds: n_test/n_train = 1/4; its differences are A - B)
+    left, rope_p, right = BAYCOMP["two_on_single(B, A, rope=0.01, runs=1)"]
     assert (left, rope_p, right) == pytest.approx((p_b, 1.0 - p_a - p_b, p_a), abs=1e-6)
+    assert (res.p_b_better, res.p_rope, res.p_a_better) == pytest.approx((left, rope_p, right), abs=1e-6)
     # the hand figures themselves: t = -1.0541 and -3.1623
     assert p_a == pytest.approx(0.824, abs=1e-3) and p_b == pytest.approx(0.0171, abs=1e-3)
 
 
-@pytest.mark.parametrize("runs,k", [(1, 5), (2, 5), (10, 10), (3, 4)])
-def test_equals_baycomp_two_on_single_for_k_fold(runs, k):
-    rng = np.random.default_rng(runs * 100 + k)
-    x = rng.normal(0.80, 0.03, runs * k)
-    y = x + rng.normal(0.01, 0.02, runs * k)
-    left, rope_p, right = baycomp.two_on_single(x, y, rope=0.01, runs=runs)  # differences y - x
+X1 = np.array([0.80, 0.82, 0.79, 0.85, 0.81])
+Y1 = np.array([0.78, 0.80, 0.80, 0.79, 0.83])
+X2 = np.array([0.71, 0.74, 0.69, 0.73, 0.75, 0.70, 0.72, 0.76, 0.68, 0.74])  # 2 runs of 5-fold CV
+Y2 = np.array([0.73, 0.75, 0.72, 0.72, 0.78, 0.74, 0.73, 0.77, 0.71, 0.75])
+#: baycomp 1.0.3 outputs (p_left, p_rope, p_right) for differences y - x.
+BAYCOMP = {
+    "two_on_single(B, A, rope=0.01, runs=1)": (0.017054711583704803, 0.15859578989792578, 0.8243494985183695),
+    "two_on_single(X1, Y1, rope=0.01, runs=1)": (0.5708937653302595, 0.27067881146156103, 0.15842742320817949),
+    "two_on_single(X2, Y2, rope=0.01, runs=2)": (0.005354009977837408, 0.18634256325193743, 0.8083034267702252),
+}
+
+
+@pytest.mark.parametrize("case,x,y,k", [("two_on_single(X1, Y1, rope=0.01, runs=1)", X1, Y1, 5),
+                                        ("two_on_single(X2, Y2, rope=0.01, runs=2)", X2, Y2, 5)])
+def test_equals_baycomp_for_k_fold(case, x, y, k):
+    left, rope_p, right = BAYCOMP[case]
     res = bayesian_correlated_ttest(y, x, rope=0.01, test_train_ratio=1.0 / (k - 1))
     assert res.p_b_better == pytest.approx(left, abs=1e-6)
     assert res.p_rope == pytest.approx(rope_p, abs=1e-6)
     assert res.p_a_better == pytest.approx(right, abs=1e-6)
+
+
+def test_zero_rope_equals_baycomp_two_sided():
+    res = bayesian_correlated_ttest(Y2, X2, rope=0.0, test_train_ratio=0.25)
+    # baycomp 1.0.3: two_on_single(X2, Y2, rope=0, runs=2) = (0.03464293008944186, 0.9653570699105581)
+    assert (res.p_b_better, res.p_a_better) == pytest.approx((0.03464293008944186, 0.9653570699105581), abs=1e-6)
+    assert res.p_rope == 0.0
 
 
 def test_probability_not_worse_for_an_error_metric_is_oriented():

@@ -7,7 +7,11 @@ References
    correlated t-test on one data set).
 .. [BCDZ2017] A. Benavoli, G. Corani, J. Demsar and M. Zaffalon, "Time for a change: a tutorial
    for comparing multiple classifiers through Bayesian analysis", JMLR 18(77):1-36, 2017
-   (section 3.1; the ``baycomp`` package implements it).
+   (section 3.1).
+.. [baycomp] ``baycomp`` 1.0.3 (``two_on_single`` / ``CorrelatedTTest``), the authors' Python
+   implementation: the tests check this function against its outputs to 1e-6. It is not a
+   dependency: its wheel installs a top-level ``tests`` package into site-packages, which shadows
+   this repository's ``tests`` in subprocesses, and it pulls in matplotlib for plotting only.
 .. [NB2003] C. Nadeau and Y. Bengio, "Inference for the generalization error", Machine Learning
    52(3):239-281, 2003.
 """
@@ -18,8 +22,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from baycomp.single import Posterior
 from numpy.typing import ArrayLike
+from scipy import stats
 
 from workbench.errors import UserError
 from workbench.stats._checks import paired_vectors, rounding_tolerance
@@ -80,10 +84,10 @@ def bayesian_correlated_ttest(a: ArrayLike, b: ArrayLike, *, rope: float,
 
     the Nadeau-Bengio corrected variance [NB2003]_ of the frequentist corrected t-test. The
     probabilities ``P(mu > rope)``, ``P(|mu| <= rope)`` and ``P(mu < -rope)`` are that t's
-    distribution function at ``+/-rope``, computed by ``baycomp``'s posterior
-    (:class:`baycomp.single.Posterior`). ``baycomp.two_on_single(x, y, rope, runs)`` is the same
-    test with ``n_test / n_train = 1 / (k - 1)`` for ``runs`` repetitions of ``k``-fold CV; here
-    the ratio is passed in, so hold-out repetitions and unequal group folds are sized exactly.
+    distribution function at ``+/-rope`` (:data:`scipy.stats.t`). ``baycomp.two_on_single(x, y,
+    rope, runs)`` [baycomp]_ is the same test with ``n_test / n_train = 1 / (k - 1)`` for ``runs``
+    repetitions of ``k``-fold CV; here the ratio is passed in, so hold-out repetitions and unequal
+    group folds are sized exactly.
 
     Parameters
     ----------
@@ -101,8 +105,8 @@ def bayesian_correlated_ttest(a: ArrayLike, b: ArrayLike, *, rope: float,
 
     Notes
     -----
-    When every difference is the same (to the rounding of the scores) the posterior is a point mass at ``mean_diff`` (as in
-    ``baycomp``): the probabilities are 0 or 1.
+    When every difference is the same (to the rounding of the scores) the posterior is a point
+    mass at ``mean_diff`` (as in ``baycomp``): the probabilities are 0 or 1.
     """
     x, y = paired_vectors(a, b)
     rope = float(rope)
@@ -117,14 +121,13 @@ def bayesian_correlated_ttest(a: ArrayLike, b: ArrayLike, *, rope: float,
     # Differences equal up to the rounding of the scores: a point mass, as in corrected_ttest.
     spread = 0.0 if float(np.ptp(d)) <= rounding_tolerance(x, y) else float(d.var(ddof=1))
     var = spread * (1.0 / n + ratio)
-    probs = Posterior(mean, var, n - 1, rope).probs()
-    if rope == 0:
-        p_left, p_right = (float(p) for p in probs)
-        p_in = 0.0
+    if var == 0.0:
+        p_left, p_right = float(mean < -rope), float(mean > rope)
     else:
-        p_left, p_in, p_right = (float(p) for p in probs)
-    # Clip the rounding of 1 - F(x) so that the three masses are proper probabilities.
-    p_left, p_in, p_right = (min(max(p, 0.0), 1.0) for p in (p_left, p_in, p_right))
+        scale = math.sqrt(var)
+        p_left = float(stats.t.cdf(-rope, n - 1, loc=mean, scale=scale))
+        p_right = float(stats.t.sf(rope, n - 1, loc=mean, scale=scale))
+    p_in = max(1.0 - p_left - p_right, 0.0)
     return BayesianTTestResult(mean, math.sqrt(var), n - 1, rope, p_right, p_in, p_left, n, ratio)
 
 
