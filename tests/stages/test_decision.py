@@ -218,3 +218,21 @@ def test_without_a_test_set_reports_cv_only(tmp_path):
     lo, hi = res.cv_intervals["accuracy"]
     assert lo < res.cv_summary["accuracy_mean"] < hi
     res.estimator.predict(ctx.dataset.X[:3])  # fitted
+
+
+def test_rope_eligibility_does_not_move_with_the_number_of_candidates():
+    rng = np.random.default_rng(3)
+    best = 0.85 + rng.normal(0, 0.01, 100)
+    simple = best - 0.03 + rng.normal(0, 0.004, 100)  # 3 points worse, precisely: not equivalent
+    base = {"naive_bayes": simple, "gradient_boosting": best}
+    more = {**base, **{f"also-ran {i}": best - 0.001 * (i + 1) + rng.normal(0, 0.004, 100) for i in range(3)}}
+    specs = {**SPECS, **{f"also-ran {i}": ModelSpec(name="mlp") for i in range(3)}}
+    one = choose_model(base, specs, DecisionParams(), metric="accuracy", test_train_ratio=1 / 9)
+    many = choose_model(more, specs, DecisionParams(), metric="accuracy", test_train_ratio=1 / 9)
+    p1 = one.candidates.set_index("model").loc["naive_bayes", "p_not_worse"]
+    p2 = many.candidates.set_index("model").loc["naive_bayes", "p_not_worse"]
+    assert p1 == p2 and one.chosen == many.chosen == "gradient_boosting"
+    # the Holm-adjusted p of the same comparison grows with the family
+    h1 = one.candidates.set_index("model").loc["naive_bayes", "p_vs_best"]
+    h2 = many.candidates.set_index("model").loc["naive_bayes", "p_vs_best"]
+    assert h2 >= h1
