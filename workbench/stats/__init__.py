@@ -31,9 +31,6 @@ from workbench.stats.metrics import (
 from workbench.stats.multiple_comparisons import adjust_pvalues, all_pairs
 
 __all__ = [
-    "BayesianTTestResult",
-    "bayesian_correlated_ttest",
-    "probability_not_worse",
     "HIGHER_IS_BETTER",
     "FiveByTwoResult",
     "McNemarResult",
@@ -42,6 +39,9 @@ __all__ = [
     "adjust_pvalues",
     "all_pairs",
     "baseline_marks",
+    "BayesianTTestResult",
+    "bayesian_correlated_ttest",
+    "probability_not_worse",
     "classification_scores",
     "compact_letter_display",
     "confusion_matrix",
