@@ -236,3 +236,15 @@ def test_rope_eligibility_does_not_move_with_the_number_of_candidates():
     h1 = one.candidates.set_index("model").loc["naive_bayes", "p_vs_best"]
     h2 = many.candidates.set_index("model").loc["naive_bayes", "p_vs_best"]
     assert h2 >= h1
+
+
+def test_holm_rule_on_an_error_metric_needs_no_rope():
+    scores = {"a": [1.0, 2.0, 1.5, 1.2], "b": [1.1, 2.2, 1.6, 1.3]}
+    specs = {"a": ModelSpec(name="svr"), "b": ModelSpec(name="gpr")}
+    c = choose_model(scores, specs, DecisionParams(rule="holm"), metric="mae", test_train_ratio=0.25)
+    assert c.best == "a" and c.chosen == c.rope_choice == c.holm_choice and not c.disagree
+    assert np.isnan(c.rope) and "only the Holm rule" in c.agreement
+    assert np.isnan(c.candidates.set_index("model").loc["b", "p_not_worse"])
+    from workbench.report.sections.decision import candidates_frame, equivalence_figure
+
+    assert not equivalence_figure(c).layout.shapes and len(candidates_frame(c)) == 2

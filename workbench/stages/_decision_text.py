@@ -70,6 +70,9 @@ def disagreement_text(table: pd.DataFrame, rope_choice: str, holm_choice: str, b
                       metric: str, rope: float, min_probability: float, alpha: float, correction: str,
                       n_folds: int) -> str:
     """'The two rules agree', or which model each picks and why they part."""
+    if rope != rope:  # NaN: the Holm rule decides and no ROPE is set for this metric
+        return (f"No region of practical equivalence is set for {metric!r} (decision.rope.{metric}), so only the Holm "
+                "rule was applied.")
     if rope_choice == holm_choice:
         return (f"The Holm rule (simplest model not significantly worse, p > {alpha:g}) chooses the same model, "
                 f"'{rope_choice}'.")

@@ -57,8 +57,12 @@ from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import FoldScores, ModelSpec
 from workbench.stages._decision_text import disagreement_text, reasoning_text, rule_text
-from workbench.stages._post_decision import TestSetEvaluation, evaluate_after_decision, is_default_config
-from workbench.stages._post_decision import per_class_table  # noqa: F401  (re-exported for error_analysis)
+from workbench.stages._post_decision import (
+    TestSetEvaluation,
+    evaluate_after_decision,
+    is_default_config,
+    per_class_table,  # noqa: F401  (re-exported for error_analysis)
+)
 from workbench.stages.significance import SignificanceResult
 from workbench.stats import HIGHER_IS_BETTER, adjust_pvalues, corrected_ttest, probability_not_worse
 from workbench.stats.intervals import corrected_cv_interval
@@ -218,7 +222,9 @@ def choose_model(scores: Mapping[str, ArrayLike], specs: Mapping[str, ModelSpec]
     level = params.alpha if params.alpha is not None else (alpha if alpha is not None else 0.05)
     hib = HIGHER_IS_BETTER.get(metric, True)
     sign = 1.0 if hib else -1.0
-    rope = params.rope_for(metric)
+    # The Holm rule needs no ROPE: without one for this metric the Bayesian side is left out.
+    rope = params.rope_for(metric) if params.rule == "rope" or metric in params.rope or metric in DEFAULT_ROPE \
+        else math.nan
     arrays = {lab: np.asarray(scores[lab], dtype=float).ravel() for lab in labels}
     means = {lab: float(arrays[lab].mean()) for lab in labels}
     best = sorted(labels, key=lambda lab: -sign * means[lab])[0]  # stable: candidate order on ties
@@ -227,12 +233,12 @@ def choose_model(scores: Mapping[str, ArrayLike], specs: Mapping[str, ModelSpec]
     p_adj = dict(zip(others, adjust_pvalues([tests[lab].p_value for lab in others], correction), strict=True)) \
         if others else {}
     bayes = {lab: probability_not_worse(arrays[best], arrays[lab], rope=rope, test_train_ratio=test_train_ratio,
-                                        higher_is_better=hib) for lab in others}
+                                        higher_is_better=hib) for lab in others} if not math.isnan(rope) else {}
     rows = []
     for order, lab in enumerate(labels):
         ci = corrected_cv_interval(arrays[lab], test_train_ratio)
         t = tests.get(lab)
-        p_worse = bayes[lab].p_a_better if lab in bayes else 0.0
+        p_worse = bayes[lab].p_a_better if lab in bayes else (0.0 if lab == best else math.nan)
         key = complexity_key(lab, specs[lab], params)
         rows.append({
             "model": lab, "mean": means[lab], "ci_low": ci.low, "ci_high": ci.high,
@@ -240,7 +246,7 @@ def choose_model(scores: Mapping[str, ArrayLike], specs: Mapping[str, ModelSpec]
             "diff_ci_high": t.ci_high if t else 0.0, "p_vs_best": p_adj.get(lab, math.nan),
             "significantly_worse": bool(lab in p_adj and p_adj[lab] <= level),
             "p_practically_worse": p_worse, "p_not_worse": 1.0 - p_worse,
-            "equivalent": bool(lab == best or 1.0 - p_worse >= params.min_probability),
+            "equivalent": bool(lab == best or (not math.isnan(p_worse) and 1.0 - p_worse >= params.min_probability)),
             "is_default": is_default_config(lab, specs[lab]), "preference_rank": key[0], "complexity_rank": key[1],
             "tuned": key[2], "_order": order,
         })
@@ -251,8 +257,8 @@ def choose_model(scores: Mapping[str, ArrayLike], specs: Mapping[str, ModelSpec]
         pool = pool.sort_values(["preference_rank", "complexity_rank", "tuned", "_neg_mean", "_order"], kind="stable")
         return str(pool["model"].iloc[0])
 
-    rope_choice = simplest(cand["equivalent"])
     holm_choice = simplest(~cand["significantly_worse"])
+    rope_choice = simplest(cand["equivalent"]) if not math.isnan(rope) else holm_choice
     chosen = rope_choice if params.rule == "rope" else holm_choice
     cand["chosen"] = cand["model"] == chosen
     cand["holm_choice"] = cand["model"] == holm_choice

@@ -32,9 +32,10 @@ def equivalence_figure(choice: Choice) -> go.Figure:
     lo, hi = scale * cand["diff_ci_low"], scale * cand["diff_ci_high"]
     rope = scale * choice.rope
     fig = go.Figure()
-    # "practically worse" lies beyond -rope for a score, beyond +rope for an error
-    fig.add_vrect(x0=-rope, x1=rope, fillcolor="#b8e186", opacity=0.4, line_width=0,
-                  annotation_text=f"ROPE ±{fmt_rope(choice.rope, choice.metric)}", annotation_position="top left")
+    if rope == rope:  # no band when the Holm rule decides without a ROPE (NaN)
+        fig.add_vrect(x0=-rope, x1=rope, fillcolor="#b8e186", opacity=0.4, line_width=0,
+                      annotation_text=f"ROPE ±{fmt_rope(choice.rope, choice.metric)}",
+                      annotation_position="top left")
     fig.add_trace(go.Scatter(
         x=diff, y=cand["model"], mode="markers", marker={"size": 9, "color": "#2166ac"},
         error_x={"type": "data", "symmetric": False, "array": hi - diff, "arrayminus": diff - lo},
