@@ -41,6 +41,7 @@ from workbench.stats import (
 )
 from workbench.stats.intervals import corrected_cv_interval, wilson_interval
 from workbench.stats.mcnemar import paired_difference_interval
+from workbench.stats.significance_rule import is_significant
 
 TEST_METRICS = ("accuracy", "kappa", "weighted_kappa", "quadratic_weighted_kappa", "balanced_accuracy", "macro_f1")
 MCNEMAR_COLUMNS = ["model_a", "model_b", "role_b", "accuracy_a", "accuracy_b", "diff", "diff_ci_low", "diff_ci_high",
@@ -186,7 +187,7 @@ def _mcnemar(models, preds, y, correction: str, alpha: float) -> pd.DataFrame:
     table = pd.DataFrame(rows, columns=MCNEMAR_COLUMNS)
     if len(table):
         table["p_adjusted"] = adjust_pvalues(table["p"].to_numpy(), correction)
-        table["significant"] = table["p_adjusted"] <= alpha
+        table["significant"] = is_significant(table["p_adjusted"].to_numpy(), alpha)
     return table
 
 

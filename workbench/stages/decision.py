@@ -66,6 +66,7 @@ from workbench.stages._post_decision import (
 from workbench.stages.significance import SignificanceResult
 from workbench.stats import HIGHER_IS_BETTER, adjust_pvalues, corrected_ttest, probability_not_worse
 from workbench.stats.intervals import corrected_cv_interval
+from workbench.stats.significance_rule import is_significant
 
 DEFAULT_COMPLEXITY = (
     "zero_r", "one_r", "naive_bayes", "logistic", "j48", "knn", "svm", "random_forest", "gradient_boosting", "mlp",
@@ -244,7 +245,7 @@ def choose_model(scores: Mapping[str, ArrayLike], specs: Mapping[str, ModelSpec]
             "model": lab, "mean": means[lab], "ci_low": ci.low, "ci_high": ci.high,
             "diff_vs_best": t.mean_diff if t else 0.0, "diff_ci_low": t.ci_low if t else 0.0,
             "diff_ci_high": t.ci_high if t else 0.0, "p_vs_best": p_adj.get(lab, math.nan),
-            "significantly_worse": bool(lab in p_adj and p_adj[lab] <= level),
+            "significantly_worse": bool(lab in p_adj and is_significant(p_adj[lab], level)),
             "p_practically_worse": p_worse, "p_not_worse": 1.0 - p_worse,
             "equivalent": bool(lab == best or (not math.isnan(p_worse) and 1.0 - p_worse >= params.min_probability)),
             "is_default": is_default_config(lab, specs[lab]), "preference_rank": key[0], "complexity_rank": key[1],
