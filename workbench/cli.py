@@ -33,11 +33,13 @@ def _say(args, text: str) -> None:
 
 def cmd_validate(args) -> int:
     from workbench.config import load_study
+    from workbench.engine.connections import check_connections
     from workbench.engine.runner import stage_order
     from workbench.stages import REGISTRY
 
     config = load_study(args.study)
     order = stage_order(config, REGISTRY, str(args.study))
+    check_connections(config, source=str(args.study))  # fail fast: Dask handshake, Optuna storage opened
     _say(args, f"{args.study}: valid study '{config.name}' with stages: {', '.join(order) or '(none)'}")
     return 0
 

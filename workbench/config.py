@@ -17,16 +17,18 @@ from __future__ import annotations
 
 import difflib
 import re
+import reprlib
 import types
 import typing
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from workbench.config_values import Seed, check_dask_address, check_n_jobs, check_optuna_url
 from workbench.errors import ConfigError
+from workbench.study_yaml import read_study_yaml
 
 STUDY_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,79}$")
 
@@ -72,7 +74,7 @@ class SimulatedSingleWheel(Strict):
 
     source: Literal["simulated_single_wheel"]
     runs: int = Field(10, ge=1, le=10_000)
-    seed: int | None = None
+    seed: Seed | None = None
     """Simulator seed; defaults to the study seed."""
     scale: float = Field(1.0, gt=0, le=1000)
     """Multiply the run length (large-data mode)."""
@@ -96,6 +98,14 @@ class TableSource(Strict):
     drop_out_of_range: bool = False
     """With ``labels``: drop rows whose slip is outside [0, 100] % (paper 001's cleaning, counted in the
     report) instead of refusing the table."""
+
+    @field_validator("features")
+    @classmethod
+    def _some_features(cls, v: tuple[str, ...] | None) -> tuple[str, ...] | None:
+        if v is not None and not v:
+            raise ValueError("features is an empty list; list the feature columns, or leave the key out "
+                             "(or null) to use every numeric column")
+        return v
 
 
 class RawStream(Strict):
@@ -212,7 +222,7 @@ class SimulatedRover(Strict):
 
     source: Literal["simulated_rover"]
     drives: int = Field(12, ge=2, le=10_000)
-    seed: int | None = None
+    seed: Seed | None = None
     """Simulator seed; defaults to the study seed."""
     distance_range: tuple[float, float] = (1.5, 4.0)
     """Planned drive length, m (uniform)."""
@@ -278,10 +288,25 @@ class ExecutorConfig(Strict):
             raise ValueError("executor.address is required when backend is dask ('local' or 'tcp://host:port')")
         return self
 
+    @field_validator("n_jobs", mode="before")
+    @classmethod
+    def _n_jobs(cls, v: int) -> int:
+        return check_n_jobs(v)
+
+    @field_validator("address")
+    @classmethod
+    def _address(cls, v: str | None) -> str | None:
+        return None if v is None else check_dask_address(v)
+
 
 class OptunaConfig(Strict):
     storage: str | None = None
     """SQLAlchemy URL; default: a SQLite file under ``.workbench/optuna/``."""
+
+    @field_validator("storage")
+    @classmethod
+    def _url(cls, v: str | None) -> str | None:
+        return None if v is None else check_optuna_url(v)
 
 
 class ReportConfig(Strict):
@@ -298,7 +323,7 @@ class StudyConfig(Strict):
 
     name: str
     description: str = ""
-    seed: int = 0
+    seed: Seed = 0
     data: DataSource
     splits: SplitConfig = SplitConfig()
     executor: ExecutorConfig = ExecutorConfig()
@@ -310,7 +335,7 @@ class StudyConfig(Strict):
     @field_validator("name")
     @classmethod
     def _safe_name(cls, v: str) -> str:
-        if not STUDY_NAME_RE.match(v):
+        if not STUDY_NAME_RE.fullmatch(v):
             raise ValueError(
                 "name must be 1-80 characters of letters, digits, '_', '-' or '.', starting with a letter "
                 f"or digit (it names the report folder), got {v!r}"
@@ -372,8 +397,14 @@ def _model_at(root: type[BaseModel], loc: tuple[Any, ...], raw: Any) -> type[Bas
     return model
 
 
+_SHORT_REPR = reprlib.Repr()
+_SHORT_REPR.maxlevel, _SHORT_REPR.maxstring, _SHORT_REPR.maxother, _SHORT_REPR.maxlong = 3, 50, 50, 40
+
+
 def _describe_input(value: Any) -> str:
-    text = repr(value)
+    """A short ``repr`` of a user's value, bounded in *time* too: ``reprlib`` stops at a few items and
+    levels, so a huge (alias-expanded) value is never rendered whole before it is cut."""
+    text = _SHORT_REPR.repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
 
@@ -413,29 +444,8 @@ def format_validation_error(
 
 
 def _read_yaml(path: Path) -> Any:
-    if not path.exists():
-        raise ConfigError("study file not found", source=str(path))
-    if path.is_dir():
-        raise ConfigError("expected a study file (YAML), got a directory", source=str(path))
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"not UTF-8 text (byte {exc.start})", source=str(path)) from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"invalid YAML: {problem}", source=str(path), location=where) from None
-    if raw is None:
-        raise ConfigError("study file is empty; expected a mapping with at least 'name' and 'data'", source=str(path))
-    if not isinstance(raw, dict):
-        raise ConfigError(
-            f"expected a mapping of keys (name, data, stages, ...) at the top level, got {type(raw).__name__}",
-            source=str(path),
-        )
-    return raw
+    """The study file's top-level mapping (bounded, strict YAML: :mod:`workbench.study_yaml`)."""
+    return read_study_yaml(path)
 
 
 def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None) -> StudyConfig:

@@ -18,6 +18,7 @@ from functools import cached_property
 import arff as liac_arff
 import pandas as pd
 
+from workbench import limits
 from workbench.data.validation import check_unique_names
 from workbench.errors import DataError
 
@@ -212,7 +213,11 @@ _KEYWORDS = ("@relation", "@attribute", "@data")
 
 
 def _check_declarations(lines: list[str], source: str) -> None:
-    """Reject unknown lines before ``@data``; liac-arff silently skips e.g. a misspelt ``@atribute``."""
+    """Reject unknown lines before ``@data``; liac-arff silently skips e.g. a misspelt ``@atribute``.
+
+    Also bounds the number of attributes (:data:`workbench.limits.TABLE_COLUMNS`) before any is parsed.
+    """
+    n_attributes = 0
     for number, raw in enumerate(lines, start=1):
         row = raw.strip()
         if not row or row.startswith("%"):
@@ -220,6 +225,11 @@ def _check_declarations(lines: list[str], source: str) -> None:
         word = row.split(None, 1)[0].lower()
         if word == "@data":
             return
+        if word == "@attribute":
+            n_attributes += 1
+            if n_attributes > limits.TABLE_COLUMNS.value:
+                raise DataError(limits.exceeded(limits.TABLE_COLUMNS, n_attributes, at_least=True), source=source,
+                                location=f"line {number}")
         if word in _KEYWORDS:
             continue
         near = difflib.get_close_matches(word, _KEYWORDS, n=1, cutoff=0.6)

@@ -11,13 +11,8 @@ Row numbering convention, used in every message: ``row N`` is the N-th *data* ro
 
 from __future__ import annotations
 
-import codecs
-import csv
 import hashlib
-import io
 import json
-import re
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,24 +20,22 @@ from typing import Literal
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 
-from workbench.data.arff import read_arff_text
+from workbench.data.readers import RawTable, read_any
 from workbench.data.validation import (
-    RowLocator,
     check_finite,
     check_magnitude,
     check_time_column,
-    check_unique_names,
     closest_names,
     constant_columns,
     describe_columns,
     looks_numeric,
-    plain_row_locator,
     to_float_column,
 )
 from workbench.errors import DataError
+
+_read_any = read_any  # the name deploy/commands.py imports
+_RawTable = RawTable
 
 __all__ = ["LoadedTable", "load_table", "read_raw_table", "check_time_column", "SUPPORTED_SUFFIXES"]
 
@@ -51,9 +44,6 @@ SUPPORTED_SUFFIXES: dict[str, str] = {".csv": "csv", ".parquet": "parquet", ".pq
 
 Task = Literal["classification", "regression"]
 
-_CSV_MISSING = "an empty cell or a missing-value marker such as 'NA' or 'nan'"
-_ARFF_MISSING = "'?' or an empty value"
-_PARQUET_MISSING = "a null"
 
 
 @dataclass(frozen=True)
@@ -98,264 +88,6 @@ class LoadedTable:
     def n_rows(self) -> int:
         """Number of rows."""
         return len(self.frame)
-
-
-@dataclass
-class _RawTable:
-    """A file as read by one of the format readers, before column-level validation."""
-
-    frame: pd.DataFrame
-    locate: RowLocator
-    missing_hint: str
-    nominal: dict[str, tuple[str, ...]] = field(default_factory=dict)
-    text_columns: frozenset[str] = frozenset()
-
-
-# --------------------------------------------------------------------------------------------
-# file-level checks
-
-
-def _check_path(path: str | Path, allowed: dict[str, str]) -> tuple[Path, str]:
-    p = Path(path)
-    source = str(path)
-    if not p.exists():
-        hint = ""
-        if p.parent.is_dir():
-            near = closest_names(p.name, sorted(x.name for x in p.parent.iterdir()))
-            if near:
-                hint = f"; did you mean {', '.join(repr(n) for n in near)}?"
-        raise DataError(f"file not found{hint}", source=source)
-    if p.is_dir():
-        raise DataError("is a directory; expected a data file", source=source)
-    suffix = p.suffix.lower()
-    if suffix not in allowed:
-        raise DataError(
-            f"unsupported file type {suffix or '(no extension)'!r}; expected one of "
-            f"{', '.join(sorted(allowed))}",
-            source=source,
-        )
-    try:
-        size = p.stat().st_size
-    except OSError as exc:
-        raise DataError(f"cannot read file ({exc.strerror})", source=source) from None
-    if size == 0:
-        raise DataError("file is empty (0 bytes); expected a header line and data rows", source=source)
-    return p, allowed[suffix]
-
-
-def _read_text_bytes(p: Path, source: str) -> tuple[bytes, str]:
-    """The file's bytes without a UTF-8 BOM, and the decoded text; raise on invalid UTF-8."""
-    try:
-        data = p.read_bytes()
-    except OSError as exc:
-        raise DataError(f"cannot read file ({exc.strerror})", source=source) from None
-    offset = 0
-    if data.startswith(codecs.BOM_UTF8):
-        data = data[len(codecs.BOM_UTF8):]
-        offset = len(codecs.BOM_UTF8)
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = data.count(b"\n", 0, exc.start) + 1
-        raise DataError(
-            f"byte 0x{data[exc.start]:02x} at byte offset {exc.start + offset} is not valid UTF-8; "
-            "save the file as UTF-8",
-            source=source,
-            location=f"line {line}",
-        ) from None
-    return data, text
-
-
-# --------------------------------------------------------------------------------------------
-# CSV
-
-
-def _csv_records(text: str):
-    """(record, line number of its first line) for every record, as the csv module reads them."""
-    reader = csv.reader(io.StringIO(text, newline=""))
-    start = 1
-    for record in reader:
-        yield record, start
-        start = reader.line_num + 1
-
-
-def _first_ragged(text: str, n_fields: int, source: str) -> DataError | None:
-    """Error for the first data row whose field count differs from the header's, or None."""
-    records = _csv_records(text.rstrip(" \t\r\n"))
-    next(records, None)  # header
-    for row, (record, line) in enumerate(records, start=1):
-        if len(record) != n_fields:
-            where = f"row {row} (line {line})"
-            if not record or (len(record) == 1 and not record[0].strip()):
-                return DataError(f"is blank; expected {n_fields} comma-separated values", source=source,
-                                 location=where)
-            quote_hint = " (a quoted field runs over a line end: unmatched '\"'?)" if any(
-                "\n" in f or "\r" in f for f in record) else ""
-            return DataError(
-                f"has {len(record)} field{'s' if len(record) != 1 else ''} but the header has "
-                f"{n_fields}{quote_hint}; every row needs "
-                "one value per column",
-                source=source,
-                location=where,
-            )
-    return None
-
-
-def _content_end(data: bytes) -> int:
-    """Length of ``data`` without trailing whitespace (scanned from the end: no copy of the file)."""
-    end = len(data)
-    while end and data[end - 1] in b" \t\r\n":
-        end -= 1
-    return end
-
-
-def _csv_locator(data: bytes, end: int, text: str, n_rows: int) -> RowLocator:
-    lone_cr = b"\r" in data and data.count(b"\r", 0, end) != data.count(b"\r\n", 0, end)
-    if not lone_cr and data.count(b"\n", 0, end) == n_rows:
-        # One physical line per row: line = row + 1 for the header.
-        return lambda i: f"row {i + 1} (line {i + 2})"
-    lines: list[int] = []
-
-    def locate(i: int) -> str:
-        if not lines:
-            records = _csv_records(text)
-            next(records, None)
-            lines.extend(line for _, line in records)
-        return f"row {i + 1} (line {lines[i]})" if i < len(lines) else f"row {i + 1}"
-
-    return locate
-
-
-_PANDAS_LINE = re.compile(r"Expected (\d+) fields in line (\d+), saw (\d+)")
-
-
-def _read_csv(p: Path, source: str, *, text_columns: Sequence[str] = ()) -> _RawTable:
-    data, text = _read_text_bytes(p, source)
-    # Trailing blank lines are not rows; blank lines inside the table are reported. Slicing copies
-    # the file, so it is done only when there is more than the usual final line end.
-    end = _content_end(data)
-    if end == 0:
-        raise DataError("file has only whitespace; expected a header line and data rows", source=source)
-    body = data if data[end:] in (b"", b"\n", b"\r\n") else data[:end]
-    first_line = text[: text.find("\n") + 1] if "\n" in text else text
-    try:
-        # The header alone, unless a quote could make it span lines.
-        header = next(csv.reader(io.StringIO(text if '"' in first_line else first_line, newline="")))
-    except csv.Error as exc:
-        raise DataError(f"cannot read the header ({exc})", source=source, location="line 1") from None
-    if not header or all(not h.strip() for h in header):
-        raise DataError("line 1 is blank; expected the header (column names)", source=source)
-    if len(header) == 1:
-        for sep, name in ((";", "semicolon"), ("\t", "tab")):
-            if sep in header[0]:
-                raise DataError(
-                    f"the header is a single column {header[0][:60]!r}; the delimiter looks like a "
-                    f"{name}, but this reader expects comma-separated values (re-save as CSV with commas)",
-                    source=source,
-                    location="line 1",
-                )
-    for i, name in enumerate(header):
-        if not name.strip():
-            raise DataError(
-                f"column {i + 1} of the header has no name (if it is an index written by pandas, "
-                "re-save with index=False)",
-                source=source,
-                location="line 1",
-            )
-    check_unique_names(header, source=source, location="line 1")
-
-    dtype = {c: str for c in text_columns if c in header}
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            frame = pd.read_csv(
-                io.BytesIO(body), header=0, index_col=False, skip_blank_lines=False, engine="c",
-                low_memory=False, dtype=dtype or None,
-            )
-        except pd.errors.ParserError as exc:
-            error = _first_ragged(text, len(header), source)
-            if error is not None:
-                raise error from None
-            msg = str(exc).split("C error: ")[-1].strip()
-            m = _PANDAS_LINE.search(msg)
-            location = f"line {m.group(2)}" if m else None
-            raise DataError(f"cannot parse CSV ({msg})", source=source, location=location) from None
-        except (pd.errors.EmptyDataError, ValueError, OverflowError) as exc:
-            raise DataError(f"cannot parse CSV ({exc})", source=source) from None
-    lost = [w for w in caught if issubclass(w.category, pd.errors.ParserWarning)]
-    for w in caught:
-        if w not in lost:
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    if lost or (len(frame.columns) and frame.iloc[:, -1].isna().any()):
-        # A short row is padded with NaN and a long first row truncated by pandas; find it exactly.
-        error = _first_ragged(text, len(header), source)
-        if error is not None:
-            raise error
-        if lost:
-            raise DataError(f"a row has more fields than the header ({lost[0].message})", source=source)
-    if [str(c) for c in frame.columns] != header:
-        raise DataError(
-            f"the header was read as {describe_columns(list(map(str, frame.columns)))} instead of "
-            f"{describe_columns(header)}; check quoting in the header line",
-            source=source,
-            location="line 1",
-        )
-    return _RawTable(frame=frame, locate=_csv_locator(data, end, text, len(frame)), missing_hint=_CSV_MISSING)
-
-
-# --------------------------------------------------------------------------------------------
-# Parquet and ARFF
-
-
-def _read_parquet(p: Path, source: str) -> _RawTable:
-    try:
-        parquet = pq.ParquetFile(p)
-        # Checked before reading: pyarrow keeps repeated names but pandas cannot select them.
-        check_unique_names(parquet.schema_arrow.names, source=source, location="schema")
-        table = parquet.read()
-    except (pa.ArrowException, OSError) as exc:
-        raise DataError(f"not a readable Parquet file ({exc})", source=source) from None
-    try:
-        frame = table.to_pandas()
-    except (pa.ArrowException, ValueError, TypeError) as exc:
-        raise DataError(f"cannot convert Parquet columns to a table ({exc})", source=source) from None
-    frame = frame.reset_index(drop=True)
-    frame.columns = [str(c) for c in frame.columns]
-    nominal = {
-        c: tuple(str(v) for v in frame[c].cat.categories)
-        for c in frame.columns
-        if isinstance(frame[c].dtype, pd.CategoricalDtype)
-    }
-    return _RawTable(frame=frame, locate=plain_row_locator, missing_hint=_PARQUET_MISSING, nominal=nominal)
-
-
-def _read_arff(p: Path, source: str) -> _RawTable:
-    _, text = _read_text_bytes(p, source)
-    table = read_arff_text(text, source=source)
-    text_columns = frozenset(c for c in table.frame.columns if c not in table.numeric)
-    frame = table.frame
-    for c in table.numeric:
-        if not pd.api.types.is_numeric_dtype(frame[c].dtype):
-            # liac-arff passes some bad values through as text (e.g. 'nan' in an integer column).
-            frame[c] = to_float_column(frame[c], column=c, source=source, locate=table.locate)
-    return _RawTable(frame=frame, locate=table.locate, missing_hint=_ARFF_MISSING,
-                     nominal=table.nominal, text_columns=text_columns)
-
-
-def _read_any(path: str | Path, allowed: dict[str, str], *, text_columns: Sequence[str] = ()) -> tuple[str, _RawTable]:
-    p, kind = _check_path(path, allowed)
-    source = str(path)
-    if kind == "csv":
-        raw = _read_csv(p, source, text_columns=text_columns)
-    elif kind == "parquet":
-        raw = _read_parquet(p, source)
-    else:
-        raw = _read_arff(p, source)
-    if len(raw.frame) == 0:
-        raise DataError(
-            f"has a header ({len(raw.frame.columns)} columns) but no data rows", source=source
-        )
-    return source, raw
 
 
 def _require_columns(wanted: Sequence[str], available: Sequence[str], *, what: str, source: str) -> None:
@@ -474,7 +206,7 @@ def load_table(
             raise DataError(f"the target {target!r} is also listed as a feature", source=source)
 
     text_hint = [target] if task == "classification" else []
-    source, raw = _read_any(path, SUPPORTED_SUFFIXES, text_columns=text_hint)
+    source, raw = read_any(path, SUPPORTED_SUFFIXES, text_columns=text_hint)
     columns = [str(c) for c in raw.frame.columns]
     _require_columns([target], columns, what="target", source=source)
     notes: list[str] = []
@@ -562,7 +294,7 @@ def load_table(
     )
 
 
-def _class_order(labels: np.ndarray, raw: _RawTable, target: str, class_order: Sequence[str] | None,
+def _class_order(labels: np.ndarray, raw: RawTable, target: str, class_order: Sequence[str] | None,
                  source: str, notes: list[str]) -> tuple[str, ...]:
     present = pd.unique(labels)
     if class_order is not None:
@@ -592,7 +324,8 @@ def _class_order(labels: np.ndarray, raw: _RawTable, target: str, class_order: S
     return tuple(c for c in declared if c in seen)
 
 
-def read_raw_table(path: str | Path, *, columns: Sequence[str] | None = None) -> pd.DataFrame:
+def read_raw_table(path: str | Path, *, columns: Sequence[str] | None = None, time: str | None = None,
+                   by: str | None = None) -> pd.DataFrame:
     """Read a raw run log (``.csv`` or ``.parquet``) whose columns must all be numeric and filled.
 
     Parameters
@@ -601,6 +334,12 @@ def read_raw_table(path: str | Path, *, columns: Sequence[str] | None = None) ->
         The file.
     columns : sequence of str, optional
         Only these columns (which must exist); default all.
+    time : str, optional
+        A timestamp column that must strictly increase (within each ``by`` group): the one
+        timestamp rule of every raw-log reader -- training (:mod:`workbench.data.runs`),
+        ``predict --raw`` and ``stream`` (:func:`check_time_column`).
+    by : str, optional
+        Run column: time may restart at each new run.
 
     Returns
     -------
@@ -612,10 +351,11 @@ def read_raw_table(path: str | Path, *, columns: Sequence[str] | None = None) ->
     ------
     DataError
         Same file-level and cell-level checks as :func:`load_table` (missing/empty/undecodable
-        file, ragged rows, non-numeric, missing or infinite values), same message format.
+        file, ragged rows, non-numeric, missing or infinite values), same message format; with
+        ``time``, a repeated or decreasing timestamp (row and line named).
     """
     allowed = {k: v for k, v in SUPPORTED_SUFFIXES.items() if v != "arff"}
-    source, raw = _read_any(path, allowed)
+    source, raw = read_any(path, allowed)
     available = [str(c) for c in raw.frame.columns]
     wanted = list(columns) if columns is not None else available
     _require_columns(wanted, available, what="requested", source=source)
@@ -629,4 +369,9 @@ def read_raw_table(path: str | Path, *, columns: Sequence[str] | None = None) ->
     frame = pd.DataFrame(out)
     check_finite(frame, wanted, source=source, locate=raw.locate, missing_hint=raw.missing_hint)
     check_magnitude(frame, wanted, source=source, locate=raw.locate)
+    if time is not None:
+        if time not in frame.columns:
+            _require_columns([time], available, what="time", source=source)
+            frame[time] = to_float_column(raw.frame[time], column=time, source=source, locate=raw.locate)
+        check_time_column(frame, time, source=source, by=by if by in frame.columns else None, locate=raw.locate)
     return frame.reset_index(drop=True)

@@ -34,7 +34,7 @@ import numpy as np
 import pandas as pd
 from scipy.interpolate import CubicSpline, interp1d
 
-from workbench.data.io import check_time_column, read_raw_table
+from workbench.data.io import read_raw_table
 from workbench.errors import DataError
 
 __all__ = [
@@ -174,8 +174,7 @@ def discover_runs(root: str | Path, streams: Sequence[StreamSpec], classes: Sequ
 
 
 def _read_stream(spec: StreamSpec, path: Path) -> tuple[np.ndarray, pd.DataFrame]:
-    frame = read_raw_table(path, columns=[spec.time, *spec.columns])
-    check_time_column(frame, spec.time, source=str(path))
+    frame = read_raw_table(path, columns=[spec.time, *spec.columns], time=spec.time)
     t = frame[spec.time].to_numpy(dtype=np.float64)
     if len(t) < 2:
         raise DataError(f"has {len(t)} sample(s); a stream needs at least 2", source=str(path))

@@ -12,10 +12,12 @@ Format (``.wbm``, "workbench model"): one ZIP archive holding exactly two member
 ``model.skops``
     the fitted estimator serialised with :mod:`skops.io` (no pickle).
 
-and the archive comment ``wbm-sha256:<64 hex>``: the SHA-256 of every byte of the file before the
-comment (all members *and* all ZIP headers, including the comment-length field). So a change of
-any single byte of the file is detected: in the body the digest no longer matches, in the comment
-the digest is no longer the one stored.
+and the archive comment, the seal (:mod:`workbench.deploy.seal`): ``wbm-sha256:<64 hex>``, the SHA-256
+of every byte of the file before the comment (all members *and* all ZIP headers, including the
+comment-length field), or ``wbm-hmac-sha256:<64 hex>``, an HMAC-SHA256 of the same bytes keyed
+with the model key when one is configured. So a change of any single byte of the file is
+detected: in the body the tag no longer matches, in the comment the tag is no longer the one
+stored.
 
 Why one file rather than ``model.skops`` + a ``.json`` sidecar: a rover team copies one file, the
 manifest cannot be separated from (or paired with the wrong) payload, and the whole-file digest
@@ -23,19 +25,25 @@ covers the manifest too, which a sidecar holding the payload hash cannot do for 
 
 Loading order (:func:`load_model`), so that nothing from an unverified file is ever deserialised:
 
-1. the file exists and starts with the ZIP magic (a pickle, ``.joblib`` or anything else is refused
-   here, before any parsing);
-2. the archive comment holds the file digest, and the digest of the body matches it;
-3. the ZIP holds exactly ``manifest.json`` and ``model.skops`` (sizes bounded), the manifest parses
-   and names this format, and the payload's SHA-256 matches ``payload_sha256``;
+1. the file is a regular file within the size limit and starts with the ZIP magic (a pickle,
+   ``.joblib`` or anything else is refused here, before any parsing);
+2. the seal matches (streamed): with a model key configured, only a valid HMAC under that key;
+   without one, the plain digest (and an HMAC-signed file is refused: it cannot be checked);
+3. the ZIP holds exactly ``manifest.json`` and ``model.skops``, their declared sizes are within the
+   limits and each is inflated in chunks with a running bound; the manifest parses and names this
+   format, and the payload's SHA-256 matches ``payload_sha256``; the payload's own (skops) ZIP is
+   bounded the same way -- member count, declared and actual sizes -- before skops opens it;
 4. :func:`skops.io.get_untrusted_types` lists the types the payload would build; every one must be
    on the allow-list (:func:`is_allowed_type`: classes from scikit-learn, NumPy or
    ``workbench.estimators``) or the load is refused, naming the types;
-5. only then :func:`skops.io.load` with exactly those trusted types.
+5. only then :func:`skops.io.load` with exactly those trusted types;
+6. the loaded estimator must agree with its manifest (type, kind, number and names of features,
+   classes), or the file is refused.
 
-The digest is an integrity check (corruption, truncation, accidental or naive edits, a wrong file
-under the right name). It has no secret, so it is not a proof of origin against someone who can
-recompute it; step 4 is what keeps such a file from running code on load.
+The plain digest is an integrity check (corruption, truncation, accidental or naive edits, a wrong
+file under the right name). It has no secret, so it is not a proof of origin against someone who
+can recompute it; step 4 is what keeps such a file from running code on load. With a model key,
+the HMAC is that proof.
 """
 
 from __future__ import annotations
@@ -54,6 +62,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from workbench.deploy import seal
+from workbench.deploy.manifest_check import check_agrees
+from workbench.deploy.seal import resolve_key
 from workbench.errors import ArtefactError
 
 if TYPE_CHECKING:
@@ -64,11 +75,7 @@ FORMAT_VERSION = 1
 SUFFIX = ".wbm"
 MANIFEST = "manifest.json"
 PAYLOAD = "model.skops"
-_COMMENT_PREFIX = b"wbm-sha256:"
-_COMMENT_LEN = len(_COMMENT_PREFIX) + 64
 _ZIP_MAGIC = b"PK\x03\x04"
-#: Refuse archives whose members would inflate beyond this (a zip bomb, or not our file).
-MAX_MEMBER_BYTES = 2 * 1024**3
 MAX_MANIFEST_BYTES = 16 * 1024**2
 #: Module prefixes whose *classes* a workbench artefact may contain (skops trusts its own
 #: defaults -- builtins containers, numpy arrays -- without asking).
@@ -245,6 +252,7 @@ def export_model(
     study: str | None = None,
     spec: Any = None,
     simulated: bool | None = None,
+    key_file: str | Path | None = None,
 ) -> Path:
     """Write a fitted estimator and its metadata as a verified ``.wbm`` artefact (module docstring).
 
@@ -269,6 +277,9 @@ def export_model(
         Provenance stored in the manifest (spec: a ModelSpec or a dict).
     simulated : bool, optional
         Whether the training data was simulated (stated in the manifest and by ``predict``).
+    key_file : str or Path, optional
+        File holding the model key; default the configured key (:func:`workbench.deploy.seal.resolve_key`).
+        With a key the file is signed (HMAC-SHA256), otherwise sealed with a plain SHA-256.
 
     Returns
     -------
@@ -335,11 +346,17 @@ def export_model(
         "libraries": {**library_versions(), **_extra_versions()},
     }
     manifest_bytes = json.dumps(manifest, indent=2, sort_keys=True, default=_json_default).encode("utf-8")
-    data = _seal(manifest_bytes, payload)
+    data = _seal(manifest_bytes, payload, resolve_key(key_file))
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(data)
-    tmp.replace(path)
+    try:
+        tmp.write_bytes(data)
+        tmp.replace(path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)  # a full disk leaves no half-written temp file behind
+        if exc.filename is None:  # ENOSPC from write() carries no file name
+            raise OSError(exc.errno, exc.strerror, str(path)) from exc
+        raise
     return path
 
 
@@ -355,8 +372,8 @@ def _extra_versions() -> dict[str, str]:
     return out
 
 
-def _seal(manifest: bytes, payload: bytes) -> bytes:
-    """ZIP the two members and put the SHA-256 of the body into the archive comment."""
+def _seal(manifest: bytes, payload: bytes, key: bytes | None = None) -> bytes:
+    """ZIP the two members and put the seal (SHA-256, or HMAC-SHA256 with ``key``) into the comment."""
     buf = io.BytesIO()
     # Fixed member timestamps: the outer layer adds no build-time noise of its own.
     with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
@@ -364,21 +381,24 @@ def _seal(manifest: bytes, payload: bytes) -> bytes:
             info = zipfile.ZipInfo(name, date_time=(2000, 1, 1, 0, 0, 0))
             info.compress_type = zipfile.ZIP_DEFLATED
             zf.writestr(info, blob)
-        zf.comment = b"\0" * _COMMENT_LEN  # placeholder of the final length: the EOCD length field is final
-    data = buf.getvalue()
-    body = data[:-_COMMENT_LEN]
-    return body + _COMMENT_PREFIX + _sha256(body).encode("ascii")
+        # Placeholder of the final length: the EOCD comment-length field is then final.
+        zf.comment = b"\0" * seal.comment_length(key)
+    return seal.seal(buf.getvalue(), key)
 
 
 def file_sha256(path: str | Path) -> str:
-    """SHA-256 of a whole file (what a release note quotes)."""
-    return _sha256(Path(path).read_bytes())
+    """SHA-256 of a whole file (what a release note quotes), streamed."""
+    h = hashlib.sha256()
+    with Path(path).open("rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
 
 
 # --------------------------------------------------------------------------- load
 
 
-def _verify(path: Path) -> tuple[dict[str, Any], bytes, str]:
+def _verify(path: Path, key: bytes | None = None) -> tuple[dict[str, Any], bytes, str]:
     """Checks 1-3 of the module docstring; returns (manifest, payload bytes, file digest)."""
     source = str(path)
     expected = (f"expected a workbench model artefact ({SUFFIX}: a ZIP with {MANIFEST} and {PAYLOAD}, "
@@ -387,32 +407,24 @@ def _verify(path: Path) -> tuple[dict[str, Any], bytes, str]:
         raise ArtefactError(f"no such file; {expected}", source=source)
     if not path.is_file():
         raise ArtefactError(f"is not a file; {expected}", source=source)
-    data = path.read_bytes()
-    if not data.startswith(_ZIP_MAGIC):
-        what = "a Python pickle" if data[:1] == b"\x80" else "not a ZIP archive"
-        raise ArtefactError(f"is {what}; {expected}. Nothing was loaded.", source=source)
-    if len(data) < _COMMENT_LEN or not data[-_COMMENT_LEN:].startswith(_COMMENT_PREFIX):
-        raise ArtefactError(f"has no workbench digest in its archive comment; {expected}. Nothing was loaded.",
-                            source=source)
-    body, stored = data[:-_COMMENT_LEN], data[-64:]
-    digest = _sha256(body)
-    if stored != digest.encode("ascii"):
-        raise ArtefactError(
-            f"integrity check failed: the file's SHA-256 is {digest} but its stored digest is "
-            f"{stored.decode('ascii', 'replace')!r}; the file was modified or corrupted after export. Nothing was "
-            "loaded.", source=source)
-    try:
-        with zipfile.ZipFile(io.BytesIO(data)) as zf:
-            names = sorted(zf.namelist())
-            if names != sorted([MANIFEST, PAYLOAD]):
-                raise ArtefactError(f"holds members {names}; {expected}", source=source)
-            sizes = {i.filename: i.file_size for i in zf.infolist()}
-            if sizes[MANIFEST] > MAX_MANIFEST_BYTES or sizes[PAYLOAD] > MAX_MEMBER_BYTES:
-                raise ArtefactError(f"members are implausibly large ({sizes}); {expected}", source=source)
-            manifest_bytes = zf.read(MANIFEST)
-            payload = zf.read(PAYLOAD)
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, OSError, EOFError, ValueError) as exc:
-        raise ArtefactError(f"is not a readable ZIP archive ({exc}); {expected}", source=source) from None
+    fh, size = seal.open_bounded(path, source, expected)
+    with fh:
+        head = fh.read(len(_ZIP_MAGIC))
+        if not head.startswith(_ZIP_MAGIC):
+            what = "a Python pickle" if head[:1] == b"\x80" else "not a ZIP archive"
+            raise ArtefactError(f"is {what}; {expected}. Nothing was loaded.", source=source)
+        digest = seal.check_seal(fh, size, key, source, expected)
+        try:
+            with zipfile.ZipFile(fh) as zf:
+                names = sorted(zf.namelist())
+                if names != sorted([MANIFEST, PAYLOAD]):
+                    raise ArtefactError(f"holds members {names}; {expected}", source=source)
+                seal.check_declared(zf, "the model file", source)
+                manifest_bytes = seal.read_member(zf, zf.getinfo(MANIFEST), "the model file", source,
+                                                  cap=MAX_MANIFEST_BYTES)
+                payload = seal.read_member(zf, zf.getinfo(PAYLOAD), "the model file", source)
+        except (zipfile.BadZipFile, zipfile.LargeZipFile, OSError, EOFError, ValueError) as exc:
+            raise ArtefactError(f"is not a readable ZIP archive ({exc}); {expected}", source=source) from None
     try:
         manifest = json.loads(manifest_bytes.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
@@ -425,28 +437,36 @@ def _verify(path: Path) -> tuple[dict[str, Any], bytes, str]:
     if manifest.get("payload_sha256") != _sha256(payload):
         raise ArtefactError(f"{PAYLOAD} does not match the SHA-256 recorded in {MANIFEST}; the artefact was "
                             "modified. Nothing was loaded.", source=source)
-    return manifest, payload, _sha256(data)
+    seal.check_inner_archive(payload, f"the model file's {PAYLOAD} archive", source)
+    return manifest, payload, digest
 
 
-def read_manifest(path: str | Path) -> dict[str, Any]:
+def read_manifest(path: str | Path, key_file: str | Path | None = None) -> dict[str, Any]:
     """The verified manifest of an artefact, without deserialising the model."""
-    return _verify(Path(path))[0]
+    return _verify(Path(path), resolve_key(key_file))[0]
 
 
-def load_model(path: str | Path) -> DeployedModel:
+def load_model(path: str | Path, key_file: str | Path | None = None) -> DeployedModel:
     """Verify an artefact (module docstring, steps 1-5) and return the model ready to predict.
+
+    Parameters
+    ----------
+    path : str or Path
+    key_file : str or Path, optional
+        File holding the model key; default the configured key (:func:`workbench.deploy.seal.resolve_key`).
 
     Raises
     ------
     ArtefactError
-        Naming the file and what was expected: missing file, not a ZIP (a pickle...), digest
-        mismatch (any changed byte), unexpected members, bad manifest, payload hash mismatch, or
-        a payload needing a type outside the allow-list.
+        Naming the file and what was expected: missing file, not a ZIP (a pickle...), seal
+        mismatch (any changed byte), an unsigned file while a key is configured, unexpected or
+        oversized members, bad manifest, payload hash mismatch, a payload needing a type outside
+        the allow-list, or a model that disagrees with its manifest.
     """
     import skops.io as sio
 
     path = Path(path)
-    manifest, payload, digest = _verify(path)
+    manifest, payload, digest = _verify(path, resolve_key(key_file))
     try:
         untrusted = sio.get_untrusted_types(data=payload)
     except Exception as exc:  # noqa: BLE001 - skops raises various errors on a malformed payload
@@ -458,6 +478,7 @@ def load_model(path: str | Path) -> DeployedModel:
     except Exception as exc:  # noqa: BLE001
         raise ArtefactError(f"{PAYLOAD} could not be loaded ({type(exc).__name__}: {exc})",
                             source=str(path)) from None
+    check_agrees(manifest, estimator, str(path), kind=estimator_kind(estimator))
     from workbench.deploy.predict import DeployedModel
 
     return DeployedModel(estimator=estimator, manifest=manifest, source=str(path), file_sha256=digest)

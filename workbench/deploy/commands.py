@@ -70,7 +70,8 @@ def _read_raw_run(model, path: str) -> pd.DataFrame:
         raise DataError(f"raw run is missing column(s) {', '.join(map(repr, missing))}; the model's recipe reads "
                         f"{list(recipe.raw_columns())}", source=path)
     wanted = list(recipe.raw_columns()) + [c for c in ("run", "t", "slip") if c in columns]
-    return read_raw_table(path, columns=wanted)
+    # The same timestamp rule as training: strictly increasing within each run.
+    return read_raw_table(path, columns=wanted, time="t" if "t" in columns else None, by="run")
 
 
 def _input_kind(model, path: str, args) -> str:

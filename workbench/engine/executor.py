@@ -12,6 +12,7 @@ from typing import Any
 
 from joblib import Parallel, delayed
 
+from workbench.engine.connections import DASK_TIMEOUT_S, probe_dask_scheduler
 from workbench.errors import ConfigError
 
 
@@ -89,8 +90,11 @@ class DaskExecutor(Executor):
                 )
                 self.client = Client(self._cluster)
             else:
-                self.client = Client(address, timeout="10s")
-        except OSError as exc:
+                # Fail fast: a silent port or a non-Dask service is refused before distributed reads
+                # from it (it would wait for minutes, or take a text banner for a frame length).
+                probe_dask_scheduler(address)
+                self.client = Client(address, timeout=f"{DASK_TIMEOUT_S:g}s")
+        except (OSError, TimeoutError) as exc:
             raise ConfigError(f"executor.address: cannot reach the Dask scheduler at {address!r} ({exc})") from None
         self.n_workers = len(self.client.scheduler_info().get("workers", {})) or n_workers
 

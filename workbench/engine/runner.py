@@ -20,9 +20,11 @@ from typing import Any
 
 from workbench.config import StudyConfig, _closest
 from workbench.data.splits import make_splits
+from workbench.engine.connections import open_optuna_storage
 from workbench.engine.context import RunContext
 from workbench.engine.executor import make_executor
 from workbench.engine.fingerprint import hash_json, library_versions
+from workbench.engine.interrupt import CheckingProgress, InterruptGuard
 from workbench.engine.progress import Progress
 from workbench.engine.stage import StageSpec
 from workbench.engine.store import ResultStore
@@ -153,9 +155,20 @@ def run_study(
     needed = _with_upstream(sorted(selected), config, registry)
     order = [s for s in order if s in needed]
 
+    if config.optuna.storage:
+        open_optuna_storage(config.optuna.storage, source=source)
     store = ResultStore(workdir / "cache")
     store.clean_tmp()
     t_start = time.perf_counter()
+    # Ctrl-C stops the run at the next progress tick even where a library swallowed it, and no
+    # result computed under an interrupt is stored (engine/interrupt.py).
+    with InterruptGuard() as guard:
+        return _run(config, registry, order, selected, force, workdir, CheckingProgress(progress, guard), dataset,
+                    store, guard, t_start)
+
+
+def _run(config, registry, order, selected, force, workdir, progress, dataset, store, guard, t_start) -> RunOutcome:
+    """The body of :func:`run_study` (under its interrupt guard)."""
     if dataset is None:
         from workbench.data.sources import load_dataset
 
@@ -200,6 +213,7 @@ def run_study(
             inputs = {d: results[d] for d in spec.inputs if d in results}
             with progress.task(f"stage {name}", total=None):
                 result = spec.fn(ctx, config.stages[name], **inputs)
+            guard.check()
             seconds = time.perf_counter() - t0
             store.put(key, result, {"stage": name, "study": config.name, "seconds": seconds})
             results[name] = result

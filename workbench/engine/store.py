@@ -11,6 +11,14 @@ On read the result file is opened once, hashed and unpickled from that same open
 in which another writer could swap the file between the check and the load); an entry that fails
 the check is treated as a miss and removed -- only if it is still the file that failed.
 
+Self-healing: an entry counts as present only when it is *whole* -- its metadata parses and its
+result file exists with the size the metadata records (:meth:`ResultStore.is_whole`). An entry
+with metadata but a missing or partial result (a disk that filled up, a file removed by hand, an
+older writer without the size record whose hash no longer matches) is a miss for :meth:`get`, is
+removed, and :meth:`put` replaces it; it is never kept for ever.
+A write that fails (``ENOSPC``...) leaves no staging folder behind and raises an ``OSError`` that
+names the path.
+
 The cache holds only what this workbench wrote on this machine; it is read with joblib (pickle).
 Model artefacts meant to travel are exported separately with a verified format.
 """
@@ -59,7 +67,27 @@ class ResultStore:
         return self.root / key[:2] / key
 
     def has(self, key: str) -> bool:
-        return self.meta(key) is not None
+        return self.is_whole(key)
+
+    def is_whole(self, key: str) -> bool:
+        """Whether ``key``'s entry is complete: metadata, and a result file of the recorded size.
+
+        Entries written before the size was recorded are checked by their SHA-256 instead.
+        """
+        meta = self.meta(key)
+        if meta is None:
+            return False
+        result = self._dir(key) / _RESULT
+        try:
+            size = result.stat().st_size
+        except OSError:
+            return False
+        if "bytes" in meta:
+            return size == meta["bytes"]
+        try:
+            return _sha256(result) == meta.get("sha256")
+        except OSError:
+            return False
 
     def meta(self, key: str) -> dict[str, Any] | None:
         meta_path = self._dir(key) / _META
@@ -77,7 +105,9 @@ class ResultStore:
             raise KeyError(key)
         try:
             fh = result.open("rb")
-        except OSError:
+        except OSError:  # metadata without a result: not whole, replace it
+            if self.meta(key) is not None and not result.exists():
+                self._discard(entry)
             raise KeyError(key) from None
         with fh:
             h = hashlib.sha256()
@@ -115,13 +145,14 @@ class ResultStore:
     def put(self, key: str, value: Any, meta: dict[str, Any] | None = None) -> None:
         """Write ``value`` under ``key`` atomically (temp folder + rename)."""
         final = self._dir(key)
-        if final.exists() and self.meta(key) is not None:
+        if self.is_whole(key):
             return
         self.tmp.mkdir(parents=True, exist_ok=True)
         staging = Path(tempfile.mkdtemp(prefix=f"{key[:12]}-{uuid.uuid4().hex[:8]}-", dir=self.tmp))
         try:
             joblib.dump(value, staging / _RESULT, compress=0)
-            record = {**(meta or {}), "key": key, "sha256": _sha256(staging / _RESULT), "written": time.time()}
+            record = {**(meta or {}), "key": key, "sha256": _sha256(staging / _RESULT),
+                      "bytes": (staging / _RESULT).stat().st_size, "written": time.time()}
             meta_tmp = staging / (_META + ".tmp")
             meta_tmp.write_text(json.dumps(record, indent=1, default=str))
             with meta_tmp.open("rb") as fh:
@@ -132,15 +163,20 @@ class ResultStore:
             # entry another process had just renamed into place, under the feet of its readers.
             # A complete entry now wins (same key = same content); only a stale one is replaced,
             # and it is renamed aside first so it vanishes atomically.
-            if self.meta(key) is not None:
+            if self.is_whole(key):
                 return
             if final.exists():
                 self._discard(final)
             try:
                 os.rename(staging, final)
             except OSError:
-                if self.meta(key) is None:  # neither ours nor another writer's entry landed
+                if not self.is_whole(key):  # neither ours nor another writer's entry landed
                     raise
+        except OSError as exc:
+            # A full disk raises ENOSPC from write(), which carries no file name: name the store.
+            if exc.filename is None:
+                raise OSError(exc.errno, exc.strerror, str(self.root)) from exc
+            raise
         finally:
             shutil.rmtree(staging, ignore_errors=True)
 
