@@ -103,7 +103,7 @@ def cmd_run_all(args) -> int:
     return 0
 
 
-def export_study_model(config, out: Path) -> Path | None:
+def export_study_model(config, out: Path, key_file: Path | None = None) -> Path | None:
     """Write the study's chosen model (its cached decision result) as a verified .wbm artefact.
 
     Returns None when the study has no decision stage; raises a UserError when it has one but no
@@ -130,7 +130,7 @@ def export_study_model(config, out: Path) -> Path | None:
             f"no cached decision for study '{config.name}': run `workbench run {config.source_path}` first",
             source=config.source_path,
         )
-    return export_decision(out, decision, load_dataset(config, store=store), config=config)
+    return export_decision(out, decision, load_dataset(config, store=store), config=config, key_file=key_file)
 
 
 def cmd_export(args) -> int:
@@ -139,7 +139,7 @@ def cmd_export(args) -> int:
 
     config = load_study(args.study)
     out = Path(args.out) if args.out else Path("reports") / config.name / "model.wbm"
-    path = export_study_model(config, out)
+    path = export_study_model(config, out, key_file=args.key_file)
     if path is None:
         raise ConfigError("the study has no 'decision' stage, so there is no chosen model to export",
                           source=str(args.study))
@@ -245,6 +245,8 @@ def build_parser() -> argparse.ArgumentParser:
     ex = sub.add_parser("export", help="write the study's chosen model as a verified .wbm artefact")
     ex.add_argument("study", type=Path)
     ex.add_argument("--out", help="artefact path (default: reports/<study>/model.wbm)")
+    ex.add_argument("--key-file", type=Path, help="sign the model with the key in this file (HMAC-SHA256; default: "
+                    "$WORKBENCH_MODEL_KEY or $WORKBENCH_MODEL_KEY_FILE; none: an unkeyed integrity digest)")
     ex.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
     ex.set_defaults(func=cmd_export)
 

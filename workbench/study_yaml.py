@@ -146,7 +146,7 @@ def read_study_yaml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(limits.exceeded(limits.STUDY_BYTES, size), source=source)
     try:
         with open(path, "rb") as fh:
-            data = fh.read(cap + 1)
+            data = fh.read(min(cap, size) + 1)  # read(n) allocates n bytes: the size, not the cap
     except OSError as exc:
         raise ConfigError(f"cannot read the study file ({exc.strerror})", source=source) from None
     if len(data) > cap:  # grew after the stat

@@ -1,7 +1,11 @@
 """Running the real CLI in subprocesses for the reliability tests (bounded, isolated, in parallel).
 
-Every call gets its own ``WORKBENCH_HOME`` (unless given) and a generous timeout: the machine
-may be shared with other jobs.
+Every call gets its own ``WORKBENCH_HOME`` (unless given), a generous timeout (the machine may be
+shared with other jobs) and a memory cap: the child's address space is limited with
+``resource.setrlimit(RLIMIT_AS)`` (:data:`MEM_CAP_BYTES`, ``RELIABILITY_MEM_CAP_MB`` to change),
+set in the child before it runs (``preexec_fn``; in the fork server right after the fork, with an
+``alarm`` as the fork server's timeout). So a bad input that would hang or exhaust memory fails
+its test instead of the machine.
 """
 
 from __future__ import annotations
@@ -13,6 +17,15 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 TIMEOUT_S = 240
+#: Address-space cap of every CLI child (imports alone reserve ~0.65 GB of address space).
+MEM_CAP_BYTES = int(os.environ.get("RELIABILITY_MEM_CAP_MB", "3072")) * 1024**2
+
+
+def cap_resources() -> None:
+    """In the child, before exec: cap its address space (and so its memory) at :data:`MEM_CAP_BYTES`."""
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (MEM_CAP_BYTES, MEM_CAP_BYTES))
 
 
 def env_for(home: Path, **extra: str) -> dict[str, str]:
@@ -28,13 +41,18 @@ def wb(*args: str, cwd: Path, home: Path | None = None, timeout: float = TIMEOUT
     """``python -m workbench ARGS`` in ``cwd``; returns the completed process (text output)."""
     home = home if home is not None else cwd / ".wb"
     return subprocess.run([sys.executable, "-m", "workbench", *args], cwd=cwd, capture_output=True, text=True,
-                          env=env_for(home, **extra_env), timeout=timeout)
+                          env=env_for(home, **extra_env), timeout=timeout, preexec_fn=cap_resources)
 
 
-def popen(*args: str, cwd: Path, home: Path) -> subprocess.Popen:
-    """Start ``python -m workbench ARGS`` without waiting (for kill and concurrency tests)."""
+def popen(*args: str, cwd: Path, home: Path, new_session: bool = False, **extra_env: str) -> subprocess.Popen:
+    """Start ``python -m workbench ARGS`` without waiting (for kill, interrupt and concurrency tests).
+
+    ``new_session``: the child leads its own process group, so ``os.killpg`` reaches it and its
+    workers together, as Ctrl-C in a terminal does.
+    """
     return subprocess.Popen([sys.executable, "-m", "workbench", *args], cwd=cwd, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env_for(home))
+                            stderr=subprocess.PIPE, text=True, env=env_for(home, **extra_env),
+                            preexec_fn=cap_resources, start_new_session=new_session)
 
 
 def reduced_study(name: str = "reduced", *, n_jobs: int = 1, runs: int = 3, extra_stages: str = "",
@@ -101,7 +119,7 @@ class ForkServer:
             self._waiting[job_id] = (event, box)
             self.proc.stdin.write(self._json.dumps({
                 "id": job_id, "argv": list(args), "cwd": str(cwd), "env": env_for(home, **extra_env),
-                "stdout": str(out), "stderr": str(err)}) + "\n")
+                "stdout": str(out), "stderr": str(err), "timeout": int(timeout), "mem_cap": MEM_CAP_BYTES}) + "\n")
             self.proc.stdin.flush()
         if not event.wait(timeout):
             raise subprocess.TimeoutExpired(args, timeout)

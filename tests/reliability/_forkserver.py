@@ -22,6 +22,15 @@ import traceback
 
 
 def _child(job: dict) -> None:
+    import resource
+    import signal
+
+    # The client's bounds, in the child: a memory cap, and SIGALRM (default action: terminate) as the
+    # timeout -- a child that hangs (e.g. blocked on a FIFO) is killed, not left behind.
+    if job.get("mem_cap"):
+        resource.setrlimit(resource.RLIMIT_AS, (job["mem_cap"], job["mem_cap"]))
+    if job.get("timeout"):
+        signal.alarm(int(job["timeout"]))
     os.chdir(job["cwd"])
     os.environ.clear()
     os.environ.update(job["env"])

@@ -408,7 +408,8 @@ def _run_case(case: Case, folder: Path, run=wb):
         out = run("-q", *cmd, cwd=folder, home=home)
         if out.returncode != 0:
             return ("setup failed", cmd, out)
-    out = run("-q", *case.command, cwd=folder, home=home)
+    extra = {k: v for k, v in case.env.items() if k != "WORKBENCH_HOME"}
+    out = run("-q", *case.command, cwd=folder, home=home, **extra)
     # Paths in messages are absolute where the workbench resolved them: name the case folder CASE.
     out.stderr = out.stderr.replace(str(folder.resolve()), "CASE").replace(str(folder), "CASE")
     return out

@@ -122,11 +122,15 @@ def _read_text_bytes(p: Path, source: str) -> tuple[bytes, str]:
     cap = limits.TABLE_BYTES.value
     try:
         with open(p, "rb") as fh:
-            data = fh.read(cap + 1)
+            size = os.fstat(fh.fileno()).st_size
+            # read(n) allocates n bytes up front: ask for the file's size (+1 to see growth), not the cap.
+            data = fh.read(min(cap, size) + 1)
     except OSError as exc:
         raise DataError(f"cannot read file ({exc.strerror})", source=source) from None
-    if len(data) > cap:  # grew after the stat
+    if len(data) > cap:
         raise DataError(limits.exceeded(limits.TABLE_BYTES, len(data), at_least=True), source=source)
+    if len(data) > size:
+        raise DataError("the file grew while it was being read; read it again when it is complete", source=source)
     offset = 0
     if data.startswith(codecs.BOM_UTF8):
         data = data[len(codecs.BOM_UTF8):]

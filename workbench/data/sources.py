@@ -88,7 +88,11 @@ def resolve_path(path: str, study_file: str | None) -> Path:
     expanded = Path(os.path.expandvars(os.path.expanduser(expand_defaults(path))))
     if expanded.is_absolute() or study_file is None:
         return expanded
-    return (Path(study_file).resolve().parent / expanded).resolve()
+    joined = Path(study_file).resolve().parent / expanded
+    try:
+        return joined.resolve()
+    except (RuntimeError, OSError):  # a symlink loop: the reader reports it (ELOOP), naming the path
+        return Path(os.path.abspath(joined))
 
 
 def load_dataset(config, store=None) -> Dataset:

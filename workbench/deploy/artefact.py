@@ -497,7 +497,8 @@ def __getattr__(name: str):
 # --------------------------------------------------------------------------- from a study
 
 
-def export_decision(path: str | Path, decision: Any, dataset: Any, *, config: Any = None) -> Path:
+def export_decision(path: str | Path, decision: Any, dataset: Any, *, config: Any = None,
+                    key_file: str | Path | None = None) -> Path:
     """Export the decision stage's chosen model (adapter over :class:`workbench.stages.decision.DecisionResult`).
 
     Reads ``decision.estimator``, ``.features``, ``.spec``, ``.test_metrics`` / ``.cv_summary``;
@@ -518,4 +519,5 @@ def export_decision(path: str | Path, decision: Any, dataset: Any, *, config: An
         class_edges=tuple(dataset.class_edges) if dataset.class_edges else None,
         recipe=recipe, task=dataset.task, metrics=metrics, data_fingerprint=dataset.fingerprint,
         study=getattr(config, "name", None), spec=decision.spec, simulated=bool(getattr(dataset, "simulated", False)),
+        key_file=key_file,
     )

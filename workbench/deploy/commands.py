@@ -45,6 +45,13 @@ def _note(args, text: str) -> None:
         print(text, file=sys.stderr)
 
 
+def _note_seal(args) -> None:
+    """Say what the seal proved: a signature under the model key, or integrity only."""
+    from workbench.deploy.seal import authenticity_note, resolve_key
+
+    _note(args, f"{args.model}: {authenticity_note(resolve_key(getattr(args, 'key_file', None)))}")
+
+
 def _read_feature_table(model, path: str, *, strict: bool) -> pd.DataFrame:
     """The input table, validated against the model's schema (errors name file, column, row and line)."""
     from workbench.data.io import SUPPORTED_SUFFIXES, _read_any
@@ -97,7 +104,8 @@ def cmd_predict(args) -> int:
     """``workbench predict``: predict a feature table or a raw run with an exported model."""
     from workbench.deploy.artefact import load_model
 
-    model = load_model(args.model)
+    model = load_model(args.model, key_file=getattr(args, "key_file", None))
+    _note_seal(args)
     kind = _input_kind(model, str(args.input), args)
     t0 = time.perf_counter()
     if kind == "raw":
@@ -159,7 +167,8 @@ def cmd_stream(args) -> int:
     """``workbench stream``: replay a raw run through the online estimator."""
     from workbench.deploy.artefact import load_model
 
-    model = load_model(args.model)
+    model = load_model(args.model, key_file=getattr(args, "key_file", None))
+    _note_seal(args)
     runs = _read_raw_run(model, str(args.input))
     out = replay(model, runs)
     _write(out, args.output)
@@ -184,6 +193,8 @@ def add_predict_parsers(subparsers) -> None:
     kind.add_argument("--table", action="store_true", help="the input is a feature table")
     p.add_argument("--strict-columns", action="store_true",
                    help="refuse a feature table with columns beyond the model's features and run/t")
+    p.add_argument("--key-file", help="file holding the model key: only models signed with it are loaded "
+                   "(default: $WORKBENCH_MODEL_KEY or $WORKBENCH_MODEL_KEY_FILE; none: integrity check only)")
     p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
     p.set_defaults(func=cmd_predict)
 
@@ -191,5 +202,6 @@ def add_predict_parsers(subparsers) -> None:
     s.add_argument("model", type=Path, help="model artefact (.wbm)")
     s.add_argument("--input", required=True, help="raw run log (.csv/.parquet) with the recipe's raw columns")
     s.add_argument("--output", help="output .csv or .parquet (default: CSV on stdout)")
+    s.add_argument("--key-file", help="file holding the model key (see predict --key-file)")
     s.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
     s.set_defaults(func=cmd_stream)

@@ -56,8 +56,9 @@ def check_agrees(manifest: dict[str, Any], estimator: Any, source: str, *, kind:
     classes = manifest.get("classes")
     model_classes = getattr(_last_step(estimator), "classes_", None)
     if kind == "classifier" and classes is not None and model_classes is not None:
+        # The model may have seen only some of the study's classes; it must not know others.
         found = sorted(str(c) for c in model_classes)
-        if sorted(str(c) for c in classes) != found:
+        if not set(found) <= {str(c) for c in classes}:
             refuse("classes", sorted(str(c) for c in classes), found)
     if manifest.get("task") == "classification" and kind in ("regressor", "gpr"):
         edges = manifest.get("class_edges")

@@ -133,7 +133,7 @@ def check_seal(fh: BinaryIO, size: int, key: bytes | None, source: str, expected
     """
     prefix, tag = _tail(fh, size)
     if not prefix:
-        raise ArtefactError(f"has no workbench seal in its archive comment; {expected}. Nothing was loaded.",
+        raise ArtefactError(f"has no workbench digest or signature (seal) in its archive comment; {expected}. Nothing was loaded.",
                             source=source)
     if prefix == SHA_PREFIX and key is not None:
         raise ArtefactError(

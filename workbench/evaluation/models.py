@@ -20,7 +20,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 from sklearn.base import BaseEstimator, clone
 from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassifier, RandomForestRegressor
 from sklearn.linear_model import LogisticRegression, Ridge
@@ -147,6 +147,13 @@ class ModelSpec(BaseModel):
             )
         return v
 
+    @model_validator(mode="after")
+    def _params_accepted(self) -> ModelSpec:
+        problem = param_problem(self.name, self.params) if self.params and self.name in ZOO else None
+        if problem:
+            raise ValueError(f"params of model {self.name!r}: {problem}")
+        return self
+
     @classmethod
     def coerce(cls, value: Any) -> ModelSpec:
         """A spec from a zoo name, a ``{name, label, params}`` mapping or a spec.
@@ -207,6 +214,35 @@ def _set_final(est: BaseEstimator, params: dict[str, Any]) -> BaseEstimator:
             )
     target.set_params(**params)
     return est
+
+
+def param_problem(name: str, params: dict[str, Any], *, known_only: bool = False) -> str | None:
+    """Why zoo model ``name`` would refuse ``params`` when fitted, or None -- asked before any fit.
+
+    The estimator itself is asked: ``set_params`` (is each a parameter?) and, where the class
+    declares them, its scikit-learn ``_parameter_constraints`` (type and range of each value,
+    ``BaseEstimator._validate_params``), so a study file's out-of-range value is refused at
+    ``workbench validate`` rather than as a traceback minutes into a run. With ``known_only``,
+    names that are not parameters of the model are left out (their caller reports them).
+    """
+    from sklearn.utils._param_validation import InvalidParameterError
+
+    factory, _ = ZOO[name]
+    est = factory(2, 2, 0)
+    if known_only:
+        final = est.steps[-1][1] if isinstance(est, Pipeline) else est
+        params = {k: v for k, v in params.items() if k in final.get_params(deep=False)}
+    try:
+        est = _set_final(est, dict(params))
+    except (ConfigError, ValueError, TypeError) as exc:
+        return str(exc)
+    target = est.steps[-1][1] if isinstance(est, Pipeline) else est
+    if hasattr(type(target), "_parameter_constraints"):
+        try:
+            target._validate_params()
+        except InvalidParameterError as exc:
+            return str(exc)
+    return None
 
 
 def build_model(spec: ModelSpec | str, *, n_features: int, n_classes: int = 0, seed: int = 0) -> BaseEstimator:

@@ -54,7 +54,7 @@ from workbench.evaluation import (
     cross_validate_many,
 )
 from workbench.evaluation.cross_validation import discretise_codes
-from workbench.evaluation.models import ZOO
+from workbench.evaluation.models import ZOO, param_problem
 from workbench.stats import HIGHER_IS_BETTER, classification_scores, corrected_ttest, regression_scores
 
 Choice = str | int | float | bool | None | list[int]
@@ -150,6 +150,11 @@ DEFAULT_SPACES: dict[str, dict[str, Distribution]] = {
 }
 
 
+def _as_param(value: Any) -> Any:
+    """A study-file value as the estimator takes it (lists become tuples, e.g. hidden_layer_sizes)."""
+    return tuple(value) if isinstance(value, list) else value
+
+
 class SweepParams(_Strict):
     """One estimator parameter over a list of values, on the shared folds (paper 001 Figs 2-3)."""
 
@@ -171,6 +176,16 @@ class SweepParams(_Strict):
         if len(set(keys)) != len(keys):
             raise ValueError(f"values must be distinct, got {list(v)!r}")
         return v
+
+    @model_validator(mode="after")
+    def _values_accepted(self) -> SweepParams:
+        # Asked of the estimator now (its _parameter_constraints), not found out at the first fit;
+        # an unknown parameter name is reported by the stage with its full key path.
+        for v in self.values:
+            problem = param_problem(self.model.name, {**self.model.params, self.parameter: _as_param(v)}, known_only=True)
+            if problem:
+                raise ValueError(f"values: {self.parameter}={v!r} is not accepted by model {self.model.name!r}: {problem}")
+        return self
 
 
 class SearchFamily(_Strict):
@@ -201,6 +216,17 @@ class SearchFamily(_Strict):
             )
         if self.space is not None and not self.space:
             raise ValueError("'space' is empty; give at least one parameter")
+        if self.base_params:
+            problem = param_problem(self.model, self.base_params, known_only=True)
+            if problem:
+                raise ValueError(f"base_params: {problem}")
+        for name, dim in (self.space or {}).items():
+            ends = dim.choices if dim.type == "categorical" else [dim.low, dim.high]
+            for v in ends:
+                value = int(v) if dim.type == "int" else _as_param(v)
+                problem = param_problem(self.model, {**self.base_params, name: value}, known_only=True)
+                if problem:
+                    raise ValueError(f"space.{name}: {value!r} is not accepted by model {self.model!r}: {problem}")
         return self
 
     @property
