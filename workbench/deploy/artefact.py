@@ -65,6 +65,7 @@ import pandas as pd
 from workbench.deploy import seal
 from workbench.deploy.manifest_check import check_agrees
 from workbench.deploy.seal import resolve_key
+from workbench.engine.atomic import write_atomic
 from workbench.errors import ArtefactError
 
 if TYPE_CHECKING:
@@ -347,16 +348,7 @@ def export_model(
     }
     manifest_bytes = json.dumps(manifest, indent=2, sort_keys=True, default=_json_default).encode("utf-8")
     data = _seal(manifest_bytes, payload, resolve_key(key_file))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        tmp.write_bytes(data)
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)  # a full disk leaves no half-written temp file behind
-        if exc.filename is None:  # ENOSPC from write() carries no file name
-            raise OSError(exc.errno, exc.strerror, str(path)) from exc
-        raise
+    write_atomic(path, data)  # temp + rename; on a full disk no temp file is left and the path is named
     return path
 
 

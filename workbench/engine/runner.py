@@ -20,6 +20,7 @@ from typing import Any
 
 from workbench.config import StudyConfig, _closest
 from workbench.data.splits import make_splits
+from workbench.engine.atomic import write_atomic
 from workbench.engine.connections import open_optuna_storage
 from workbench.engine.context import RunContext
 from workbench.engine.executor import make_executor
@@ -258,9 +259,7 @@ def write_manifest(workdir: Path, study: str, manifest: dict[str, Any]) -> Path:
     path = folder / f"{stamp}.json"
     text = json.dumps(manifest, indent=1, default=str)
     for target in (path, folder / "latest.json"):
-        tmp = target.with_suffix(f".tmp{os.getpid()}")
-        tmp.write_text(text)
-        os.replace(tmp, target)
+        write_atomic(target, text)
     return path
 
 

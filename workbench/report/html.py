@@ -24,7 +24,6 @@ import json
 import logging
 import math
 import numbers
-import os
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -34,6 +33,7 @@ from typing import Any
 
 import pandas as pd
 
+from workbench.engine.atomic import write_atomic as engine_write_atomic
 from workbench.report.model import Figure, Section, Table, Text
 
 log = logging.getLogger(__name__)
@@ -440,9 +440,4 @@ def write_atomic(path: Path, data: str | bytes) -> None:
     The temporary name is unique per writer (pid and a random part), so two writers of one page
     (two processes, or two threads of one) never write into the same temporary file.
     """
-    import uuid
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}-{uuid.uuid4().hex[:8]}")
-    tmp.write_bytes(data.encode("utf-8") if isinstance(data, str) else data)
-    os.replace(tmp, path)
+    engine_write_atomic(path, data)  # also: no temp file left, and the path named, on a full disk
