@@ -1,6 +1,6 @@
 """Wrapper feature selection (Sarkar 2017, V.B.1 "Wrapper Method"; Gonzalez et al., Fig. 6).
 
-Feature subsets are scored by the study's model (J48 by default, as paper 001) on the study's
+Feature subsets are scored by the study's model (``j48``, the entropy-tree stand-in for paper 001's J48, by default) on the study's
 shared folds, so every subset's per-fold scores can be paired with any other model's.
 
 * At most ``max_exhaustive`` candidate features: every non-empty subset (2^p - 1). With the four
@@ -44,13 +44,14 @@ from workbench.evaluation import FoldScores, ModelSpec, build_model, cross_valid
 from workbench.evaluation.cross_validation import fold_seed
 from workbench.stages.filter_selection import FilterResult
 from workbench.stats import HIGHER_IS_BETTER, TTestResult, corrected_ttest
+from workbench.stats.significance_rule import is_significant
 
 
 class WrapperSelectionParams(StageParams):
     """Parameters of the ``wrapper_selection`` stage."""
 
     model: ModelSpec = ModelSpec(name="j48")
-    """The model that scores each subset (any zoo model; default J48 as paper 001)."""
+    """The model that scores each subset (any zoo model; default ``j48``, the entropy-tree stand-in for paper 001's J48)."""
     metric: str | None = None
     """Score to select by; None = ``accuracy`` (classification) or ``mae`` (regression studies)."""
     max_exhaustive: int = Field(10, ge=1, le=20)
@@ -143,6 +144,8 @@ class _Batch:
     """(train rows, test rows, seed) per fold."""
     decode: np.ndarray | None = None
     """Sorted class labels when ``y_fit`` holds their integer codes (see :class:`_Evaluator`)."""
+    classes: tuple[str, ...] | None = None
+    """Declared class order (ZeroR/OneR tie-breaks)."""
 
 
 def fit_batch(batch: _Batch) -> list[list[tuple[np.ndarray, float, float]]]:
@@ -156,7 +159,8 @@ def fit_batch(batch: _Batch) -> list[list[tuple[np.ndarray, float, float]]]:
         Xs = np.ascontiguousarray(batch.X[:, list(cols)])
         per_fold = []
         for train, test, seed in batch.folds:
-            est = build_model(batch.spec, n_features=len(cols), n_classes=batch.n_classes, seed=seed)
+            est = build_model(batch.spec, n_features=len(cols), n_classes=batch.n_classes, seed=seed,
+                              classes=batch.classes)
             t0 = time.perf_counter()
             est.fit(Xs[train], batch.y_fit[train])
             t1 = time.perf_counter()
@@ -212,6 +216,7 @@ class _Evaluator:
             # against direct cross_validate calls in the tests).
             self.decode, self.y_fit = np.unique(self.y_fit, return_inverse=True)
         self.n_classes = len(ds.classes or ())
+        self.classes = tuple(ds.classes) if ds.classes else None
         self.seeds = [fold_seed(ctx.seed, self.label, i) for i in range(len(ctx.splits.folds))]
         self.cache: dict[tuple[str, ...], FoldScores] = {}
         self.n_fits = 0
@@ -234,7 +239,7 @@ class _Evaluator:
                     self.spec, self.X, self.y_fit, self.n_classes,
                     tuple(tuple(col[f] for f in todo[s]) for s in sc),
                     tuple((folds[i].train, folds[i].test, self.seeds[i]) for i in fc),
-                    self.decode,
+                    self.decode, self.classes,
                 ))
                 where.append((sc, fc))
         with ctx.progress.task(f"wrapper: {len(todo)} subsets x {len(folds)} folds", total=len(batches)) as advance:
@@ -376,7 +381,7 @@ def wrapper_selection(
     tests: dict[tuple[str, ...], TTestResult] = {}
     for s in ordered:
         tests[s] = corrected_ttest(best_folds, fs_all[s].metrics[metric], test_train_ratio=ratio)
-    worse = {s: (s != best and tests[s].p_value < params.alpha and sign * tests[s].mean_diff > 0) for s in ordered}
+    worse = {s: (s != best and is_significant(tests[s].p_value, params.alpha) and sign * tests[s].mean_diff > 0) for s in ordered}
     not_worse = [s for s in ordered if not worse[s]]
     recommended = min(not_worse, key=lambda s: (len(s), rank_key[s]))
 
