@@ -15,19 +15,19 @@ this module only turns its errors into messages a user can act on.
 
 from __future__ import annotations
 
-import difflib
 import re
-import types
-import typing
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import pydantic
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from workbench.config_bags import BagStream, LabelTopic
+from workbench.config_errors import _closest, _describe_input, did_you_mean, format_validation_error  # noqa: F401 - re-exported
+from workbench.config_values import Seed, check_dask_address, check_n_jobs, check_optuna_url
 from workbench.errors import ConfigError
+from workbench.study_yaml import read_study_yaml
 
 STUDY_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,79}$")
 
@@ -73,7 +73,7 @@ class SimulatedSingleWheel(Strict):
 
     source: Literal["simulated_single_wheel"]
     runs: int = Field(10, ge=1, le=10_000)
-    seed: int | None = None
+    seed: Seed | None = None
     """Simulator seed; defaults to the study seed."""
     scale: float = Field(1.0, gt=0, le=1000)
     """Multiply the run length (large-data mode)."""
@@ -97,6 +97,14 @@ class TableSource(Strict):
     drop_out_of_range: bool = False
     """With ``labels``: drop rows whose slip is outside [0, 100] % (paper 001's cleaning, counted in the
     report) instead of refusing the table."""
+
+    @field_validator("features")
+    @classmethod
+    def _some_features(cls, v: tuple[str, ...] | None) -> tuple[str, ...] | None:
+        if v is not None and not v:
+            raise ValueError("features is an empty list; list the feature columns, or leave the key out "
+                             "(or null) to use every numeric column")
+        return v
 
 
 class RawStream(Strict):
@@ -124,41 +132,6 @@ class RawStream(Strict):
         return v
 
 
-class BagStream(Strict):
-    """One stream of a ROS bag run (ROS 2 SQLite3/MCAP or ROS 1): a topic, its type, the fields taken.
-
-    Read with ``rosbags`` by :mod:`workbench.data.bags`; ``time`` is ``header`` (the message's
-    ``header.stamp``) or ``receive`` (the time the recorder logged it: a declared choice for
-    messages without a header, or with unreliable stamps).
-    """
-
-    topic: str
-    """Topic name, e.g. ``/imu/data``."""
-    type: str
-    """Message type, ``sensor_msgs/msg/Imu`` or ``sensor_msgs/Imu`` (ROS 1 spelling; same type)."""
-    fields: dict[str, str]
-    """Channel name -> field path in the message: ``angular_velocity.x``, ``twist.twist.linear.x``,
-    ``velocity[left_wheel]`` (a JointState array entry by joint name), ``position[0]`` (by index)."""
-    time: Literal["header", "receive"] = "header"
-    """Time stamp of a sample: the message's ``header.stamp``, or the bag's receive (log) time."""
-
-    @field_validator("fields")
-    @classmethod
-    def _some_fields(cls, v: dict[str, str]) -> dict[str, str]:
-        if not v:
-            raise ValueError("fields must map at least one channel name to a field path (e.g. {wx: angular_velocity.x})")
-        for name, path in v.items():
-            if not re.fullmatch(r"[A-Za-z_]\w*(\[[^\[\]]+\])?(\.[A-Za-z_]\w*(\[[^\[\]]+\])?)*", path):
-                raise ValueError(f"fields.{name}: {path!r} is not a field path (expected e.g. 'angular_velocity.x', "
-                                 "'velocity[left_wheel]' or 'position[0]')")
-        return v
-
-    @property
-    def columns(self) -> tuple[str, ...]:
-        """Channel names, in declaration order (the same role as a file stream's ``columns``)."""
-        return tuple(self.fields)
-
-
 def _stream_kind(value: Any) -> str:
     if isinstance(value, Mapping):
         return "bag_stream" if "topic" in value else "file_stream"
@@ -171,14 +144,6 @@ AnyStream = Annotated[
     Annotated[RawStream, pydantic.Tag("file_stream")] | Annotated[BagStream, pydantic.Tag("bag_stream")],
     pydantic.Discriminator(_stream_kind),
 ]
-
-
-class LabelTopic(Strict):
-    """The class label of a bag run read from a topic (e.g. a ``std_msgs/String`` the operator published)."""
-
-    topic: str
-    field: str = "data"
-    """Field of the message holding the label (its value, as text, is the class)."""
 
 
 AlignMethod = Literal["nearest", "linear", "cubic"]
@@ -284,7 +249,7 @@ class SimulatedRover(Strict):
 
     source: Literal["simulated_rover"]
     drives: int = Field(12, ge=2, le=10_000)
-    seed: int | None = None
+    seed: Seed | None = None
     """Simulator seed; defaults to the study seed."""
     distance_range: tuple[float, float] = (1.5, 4.0)
     """Planned drive length, m (uniform)."""
@@ -350,10 +315,25 @@ class ExecutorConfig(Strict):
             raise ValueError("executor.address is required when backend is dask ('local' or 'tcp://host:port')")
         return self
 
+    @field_validator("n_jobs", mode="before")
+    @classmethod
+    def _n_jobs(cls, v: int) -> int:
+        return check_n_jobs(v)
+
+    @field_validator("address")
+    @classmethod
+    def _address(cls, v: str | None) -> str | None:
+        return None if v is None else check_dask_address(v)
+
 
 class OptunaConfig(Strict):
     storage: str | None = None
     """SQLAlchemy URL; default: a SQLite file under ``.workbench/optuna/``."""
+
+    @field_validator("storage")
+    @classmethod
+    def _url(cls, v: str | None) -> str | None:
+        return None if v is None else check_optuna_url(v)
 
 
 class ReportConfig(Strict):
@@ -370,7 +350,7 @@ class StudyConfig(Strict):
 
     name: str
     description: str = ""
-    seed: int = 0
+    seed: Seed = 0
     data: DataSource
     splits: SplitConfig = SplitConfig()
     executor: ExecutorConfig = ExecutorConfig()
@@ -382,7 +362,7 @@ class StudyConfig(Strict):
     @field_validator("name")
     @classmethod
     def _safe_name(cls, v: str) -> str:
-        if not STUDY_NAME_RE.match(v):
+        if not STUDY_NAME_RE.fullmatch(v):
             raise ValueError(
                 "name must be 1-80 characters of letters, digits, '_', '-' or '.', starting with a letter "
                 f"or digit (it names the report folder), got {v!r}"
@@ -397,117 +377,9 @@ class StudyConfig(Strict):
 # --------------------------------------------------------------------------- loading and errors
 
 
-def _closest(word: str, options: list[str]) -> str | None:
-    found = difflib.get_close_matches(word, options, n=1, cutoff=0.5)
-    return found[0] if found else None
-
-
-def did_you_mean(word: str, options) -> str:
-    """``"; did you mean 'x'?"`` for the closest of ``options`` (difflib's default cutoff), or ``""``.
-
-    The one suffix every "unknown name" message of the workbench uses.
-    """
-    found = difflib.get_close_matches(str(word), [str(o) for o in options], n=1)
-    return f"; did you mean {found[0]!r}?" if found else ""
-
-
-def _unwrap(annotation: Any) -> list[Any]:
-    """The model classes an annotation can hold (through Optional, unions, Annotated, containers)."""
-    origin = typing.get_origin(annotation)
-    if origin is Annotated:
-        return _unwrap(typing.get_args(annotation)[0])
-    if origin in (typing.Union, types.UnionType):
-        out: list[Any] = []
-        for arg in typing.get_args(annotation):
-            out.extend(_unwrap(arg))
-        return out
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return [annotation]
-    return []
-
-
-def _model_at(root: type[BaseModel], loc: tuple[Any, ...], raw: Any) -> type[BaseModel] | None:
-    """The model class that owns the last key of ``loc`` (to list its valid keys)."""
-    model: type[BaseModel] | None = root
-    node = raw
-    for part in loc[:-1]:
-        if model is None or not isinstance(part, str) or part not in model.model_fields:
-            return None
-        candidates = _unwrap(model.model_fields[part].annotation)
-        node = node.get(part) if isinstance(node, Mapping) else None
-        if len(candidates) > 1 and isinstance(node, Mapping):  # discriminated union: pick by tag
-            tag = node.get("source")
-            candidates = [
-                c for c in candidates if typing.get_args(c.model_fields.get("source").annotation) == (tag,)
-            ] or candidates[:1]
-        model = candidates[0] if candidates else None
-    return model
-
-
-def _describe_input(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def format_validation_error(
-    exc: ValidationError, root: type[BaseModel], raw: Any, source: str, prefix: tuple[str, ...] = ()
-) -> ConfigError:
-    """Turn a pydantic error into one ConfigError naming file, key path, expectation, closest key."""
-    err = exc.errors(include_url=False)[0]
-    # Drop discriminator tags pydantic inserts into the location (e.g. 'table' in data.table.path).
-    loc = tuple(
-        p
-        for p in err["loc"]
-        if not (isinstance(p, str) and (p in SOURCES or p in STREAM_KINDS or p == "function-after"))
-    )
-    path = ".".join(str(p) for p in prefix + loc) or "(top level)"
-    kind = err["type"]
-    if kind == "extra_forbidden":
-        owner = _model_at(root, loc, raw)
-        valid = sorted(owner.model_fields) if owner else []
-        valid = [v for v in valid if v != "source_path"]
-        hint = _closest(str(loc[-1]), valid)
-        msg = f"unknown key '{path}'"
-        if hint:
-            msg += f"; did you mean '{'.'.join(str(p) for p in prefix + loc[:-1] + (hint,))}'?"
-        if valid:
-            msg += f" Valid keys here: {', '.join(valid)}."
-    elif kind == "missing":
-        msg = f"missing required key '{path}'"
-    elif kind in ("union_tag_invalid", "union_tag_not_found"):
-        got = err.get("input", {}).get("source") if isinstance(err.get("input"), Mapping) else err.get("input")
-        msg = f"key '{path}.source' must be one of {', '.join(repr(x) for x in SOURCES)} (got {_describe_input(got)})"
-    elif kind == "value_error":
-        msg = f"key '{path}': {str(err['msg']).removeprefix('Value error, ')}"
-    else:
-        msg = f"key '{path}': expected {err['msg'].lower().removeprefix('input should be ')}, got {_describe_input(err.get('input'))}"
-    return ConfigError(msg, source=source)
-
-
 def _read_yaml(path: Path) -> Any:
-    if not path.exists():
-        raise ConfigError("study file not found", source=str(path))
-    if path.is_dir():
-        raise ConfigError("expected a study file (YAML), got a directory", source=str(path))
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"not UTF-8 text (byte {exc.start})", source=str(path)) from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"invalid YAML: {problem}", source=str(path), location=where) from None
-    if raw is None:
-        raise ConfigError("study file is empty; expected a mapping with at least 'name' and 'data'", source=str(path))
-    if not isinstance(raw, dict):
-        raise ConfigError(
-            f"expected a mapping of keys (name, data, stages, ...) at the top level, got {type(raw).__name__}",
-            source=str(path),
-        )
-    return raw
+    """The study file's top-level mapping (bounded, strict YAML: :mod:`workbench.study_yaml`)."""
+    return read_study_yaml(path)
 
 
 def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None) -> StudyConfig:
@@ -530,7 +402,7 @@ def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None
     try:
         study = StudyConfig.model_validate({**raw, "source_path": source})
     except ValidationError as exc:
-        raise format_validation_error(exc, StudyConfig, raw, source) from None
+        raise format_validation_error(exc, StudyConfig, raw, source, sources=SOURCES + STREAM_KINDS) from None
     stages_raw = raw.get("stages") or {}
     if not isinstance(stages_raw, Mapping):
         raise ConfigError(
@@ -556,7 +428,8 @@ def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None
         try:
             validated[name] = spec.Params.model_validate(params)
         except ValidationError as exc:
-            raise format_validation_error(exc, spec.Params, params, source, prefix=("stages", str(name))) from None
+            raise format_validation_error(exc, spec.Params, params, source, prefix=("stages", str(name)),
+                                          sources=SOURCES) from None
     return study.model_copy(update={"stages": validated})
 
 

@@ -4,6 +4,11 @@ Pure functions of numbers: no I/O, no randomness. Bad input raises
 :class:`workbench.errors.UserError` naming the parameter.
 """
 
+from workbench.stats.bayesian_ttest import (
+    BayesianTTestResult,
+    bayesian_correlated_ttest,
+    probability_not_worse,
+)
 from workbench.stats.comparison_matrix import (
     WinTieLoss,
     baseline_marks,
@@ -35,6 +40,9 @@ __all__ = [
     "adjust_pvalues",
     "all_pairs",
     "baseline_marks",
+    "BayesianTTestResult",
+    "bayesian_correlated_ttest",
+    "probability_not_worse",
     "classification_scores",
     "compact_letter_display",
     "confusion_matrix",
