@@ -402,7 +402,7 @@ def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None
     try:
         study = StudyConfig.model_validate({**raw, "source_path": source})
     except ValidationError as exc:
-        raise format_validation_error(exc, StudyConfig, raw, source, sources=SOURCES + STREAM_KINDS) from None
+        raise format_validation_error(exc, StudyConfig, raw, source, sources=SOURCES, tags=STREAM_KINDS) from None
     stages_raw = raw.get("stages") or {}
     if not isinstance(stages_raw, Mapping):
         raise ConfigError(

@@ -80,6 +80,7 @@ def _describe_input(value: Any) -> str:
 def format_validation_error(
     exc: ValidationError, root: type[BaseModel], raw: Any, source: str, prefix: tuple[str, ...] = (),
     sources: tuple[str, ...] = ("simulated_single_wheel", "table", "raw_runs", "simulated_rover"),
+    tags: tuple[str, ...] = (),
 ) -> ConfigError:
     """Turn a pydantic error into one ConfigError naming file, key path, expectation, closest key."""
     err = exc.errors(include_url=False)[0]
@@ -87,7 +88,7 @@ def format_validation_error(
     loc = tuple(
         p
         for p in err["loc"]
-        if not (isinstance(p, str) and (p in sources or p == "function-after"))
+        if not (isinstance(p, str) and (p in sources or p in tags or p == "function-after"))
     )
     path = ".".join(str(p) for p in prefix + loc) or "(top level)"
     kind = err["type"]
