@@ -355,6 +355,7 @@ def raw_runs_dataset(data, *, study_file: str | None) -> Dataset:
             "window_samples": table.length,
             "block_samples": table.block,
             "grid_rate": rate,
+            "stream_rates": {s.name: float(min(r.rates[s.name] for r in runs)) for s in streams},
             "published": published,
         },
     )

@@ -10,7 +10,9 @@ makes its own. Protocols (``splits.protocol`` in the study file):
     selection; ``train``/``test`` give the single hold-out evaluation (paper 000: 70/30).
 ``dev_cv_test``
     paper 001: a development part (qualitative analysis), a CV part (r x k folds) and an
-    untouched test part, by ``fractions`` (default 20/60/20), all stratified.
+    untouched test part, by ``fractions`` (default 20/60/20), all stratified. With ``group:``
+    (``grouped: true``) whole runs go to dev, CV and test (:func:`grouped_parts`) and the CV folds
+    are grouped too, so no test row has a 100 Hz neighbour in training.
 ``group_kfold``
     k folds of whole groups (runs), repeated r times with a different group assignment;
     stratified by class where possible (StratifiedGroupKFold).
@@ -187,6 +189,18 @@ def make_splits(
         pool, test = train_test_split(all_rows, test_size=config.test_size, random_state=seed, stratify=strat)
         pool, test = np.sort(pool), np.sort(test)
         add_kfold(pool, "the training part")
+    elif protocol == "dev_cv_test" and getattr(config, "grouped", False):
+        if groups is None:
+            raise ConfigError(
+                f"splits.group: the grouped 'dev_cv_test' protocol needs a group column '{config.group}' in the data; "
+                "it has none (drop 'group:' for the row-level paper-001 split)"
+            )
+        grouped = True
+        groups = np.asarray(groups)
+        dev, pool, test = grouped_parts(y if stratify else None, groups, config.fractions, seed=seed,
+                                        group=config.group)
+        folds.extend(group_kfold(y, groups, pool, config.n_splits, config.n_repeats, seed=seed, stratify=stratify,
+                                 what=f"the CV part of 'dev_cv_test' (column '{config.group}')"))
     elif protocol == "dev_cv_test":
         f_dev, f_cv, f_test = config.fractions
         rest, test = train_test_split(all_rows, test_size=f_test, random_state=seed, stratify=strat)
@@ -208,24 +222,8 @@ def make_splits(
             for i, (tr, te) in enumerate(LeaveOneGroupOut().split(all_rows, y, groups)):
                 folds.append(Fold(0, i, tr, te))
         else:
-            if n_groups < config.n_splits:
-                raise ConfigError(
-                    f"splits.n_splits: {config.n_splits} grouped folds need at least {config.n_splits} groups in "
-                    f"'{config.group}', found {n_groups}"
-                )
-            for r in range(config.n_repeats):
-                rs = seed + r
-                if stratify:
-                    splitter = StratifiedGroupKFold(n_splits=config.n_splits, shuffle=True, random_state=rs)
-                    it = splitter.split(all_rows, y, groups)
-                else:
-                    # GroupKFold has no seeded shuffle of its own: permute group ids for each repeat.
-                    uniq = np.unique(groups)
-                    perm = np.random.default_rng(rs).permutation(len(uniq))
-                    relabel = perm[np.searchsorted(uniq, groups)]
-                    it = GroupKFold(n_splits=config.n_splits).split(all_rows, y, relabel)
-                for k, (tr, te) in enumerate(it):
-                    folds.append(Fold(r, k, tr, te))
+            folds.extend(group_kfold(y, groups, all_rows, config.n_splits, config.n_repeats, seed=seed,
+                                     stratify=stratify, what=f"'{config.group}'"))
     elif protocol == "repeated_holdout":
         # paper 002: n_repeats independent random hold-outs of test_size (66.7/33.3)
         for r in range(config.n_repeats):
@@ -243,3 +241,179 @@ def make_splits(
     n_repeats = 1 if protocol == "leave_runs_out" else config.n_repeats
     n_splits = len(folds) if protocol == "leave_runs_out" else 1 if protocol == "repeated_holdout" else config.n_splits
     return Splits(protocol, tuple(folds), n, n_splits, n_repeats, np.asarray(pool), test, dev, grouped)
+
+
+def group_kfold(
+    y: np.ndarray,
+    groups: np.ndarray,
+    rows: np.ndarray,
+    n_splits: int,
+    n_repeats: int,
+    *,
+    seed: int,
+    stratify: bool,
+    what: str = "the data",
+) -> list[Fold]:
+    """``n_repeats`` x ``n_splits`` folds of whole groups over ``rows`` (positions into ``y``).
+
+    Stratified by class where possible (``StratifiedGroupKFold(shuffle=True, random_state=seed + r)``);
+    without stratification the group ids are permuted per repeat and cut by ``GroupKFold``.
+    Returned train/test arrays are row positions into ``y`` (sorted).
+    """
+    rows = np.asarray(rows)
+    g = np.asarray(groups)[rows]
+    n_groups = len(np.unique(g))
+    if n_groups < n_splits:
+        raise ConfigError(
+            f"splits.n_splits: {n_splits} grouped folds need at least {n_splits} groups in {what}, found {n_groups}"
+        )
+    out: list[Fold] = []
+    for r in range(n_repeats):
+        rs = seed + r
+        if stratify:
+            it = StratifiedGroupKFold(n_splits=n_splits, shuffle=True, random_state=rs).split(rows, y[rows], g)
+        else:
+            uniq = np.unique(g)
+            perm = np.random.default_rng(rs).permutation(len(uniq))
+            it = GroupKFold(n_splits=n_splits).split(rows, None, perm[np.searchsorted(uniq, g)])
+        for k, (tr, te) in enumerate(it):
+            out.append(Fold(r, k, np.sort(rows[tr]), np.sort(rows[te])))
+    return out
+
+
+def grouped_parts(
+    y: np.ndarray | None,
+    groups: np.ndarray,
+    fractions: tuple[float, float, float],
+    *,
+    seed: int,
+    group: str = "run",
+    n_candidates: int = 2000,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Whole groups into dev / CV / test parts: ``(dev, pool, test)`` row positions (sorted).
+
+    Each part gets ``round(fraction * n_groups)`` groups (at least one). Among up to
+    ``n_candidates`` seeded random assignments (every assignment when there are fewer), the one
+    whose parts best match the overall class shares is kept -- stratified "as far as runs allow":
+    cost = sum over parts of the squared differences between the part's and the data's class
+    proportions, plus the squared difference between the part's row share and its fraction, plus
+    a large penalty per class that a part lacks although the data has it.
+
+    Raises
+    ------
+    ConfigError
+        Fewer than three groups, or fractions that leave a part without a group.
+    """
+    groups = np.asarray(groups)
+    uniq, inverse = np.unique(groups, return_inverse=True)
+    inverse = inverse.ravel()
+    n_groups = len(uniq)
+    if n_groups < 3:
+        raise ConfigError(
+            f"splits.group: the grouped 'dev_cv_test' protocol needs at least 3 groups in '{group}' (one each for "
+            f"dev, CV and test), found {n_groups}"
+        )
+    n_dev = max(1, int(round(fractions[0] * n_groups)))
+    n_test = max(1, int(round(fractions[2] * n_groups)))
+    if n_groups - n_dev - n_test < 1:
+        raise ConfigError(
+            f"splits.fractions: {list(fractions)} of {n_groups} groups in '{group}' leave the CV part without a "
+            "group; use more runs or smaller dev/test fractions"
+        )
+    rows_per_group = np.bincount(inverse, minlength=n_groups).astype(float)
+    if y is not None:
+        _, codes = np.unique(np.asarray(y), return_inverse=True)
+        counts = np.zeros((n_groups, codes.max() + 1))
+        np.add.at(counts, (inverse, codes.ravel()), 1.0)
+    else:
+        counts = rows_per_group[:, None]
+    overall = counts.sum(axis=0) / counts.sum()
+    present = counts.sum(axis=0) > 0
+    target = np.asarray(fractions, float)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 0x6770]))
+    part_sizes = (n_dev, n_groups - n_dev - n_test, n_test)
+
+    def cost(perm: np.ndarray) -> float:
+        total, start = 0.0, 0
+        for p, size in enumerate(part_sizes):
+            members = perm[start:start + size]
+            start += size
+            c = counts[members].sum(axis=0)
+            share = c / max(c.sum(), 1.0)
+            total += float(((share - overall) ** 2).sum())
+            total += float((rows_per_group[members].sum() / rows_per_group.sum() - target[p]) ** 2)
+            total += 10.0 * float(np.sum(present & (c == 0)))
+        return total
+
+    best, best_cost = None, np.inf
+    for _ in range(n_candidates):
+        perm = rng.permutation(n_groups)
+        c = cost(perm)
+        if c < best_cost - 1e-15:
+            best, best_cost = perm, c
+    assert best is not None
+    part_of_group = np.empty(n_groups, np.int64)
+    part_of_group[best[:n_dev]] = 0
+    part_of_group[best[n_dev:n_groups - n_test]] = 1
+    part_of_group[best[n_groups - n_test:]] = 2
+    part_of_row = part_of_group[inverse]
+    return tuple(np.flatnonzero(part_of_row == p) for p in range(3))  # type: ignore[return-value]
+
+
+def outer_folds(
+    y: np.ndarray,
+    groups: np.ndarray | None,
+    n_splits: int,
+    *,
+    seed: int,
+    task: str = "classification",
+    group: str = "run",
+) -> tuple[list[Fold], bool]:
+    """The outer folds of a nested estimate: whole groups out when ``groups`` is given, else stratified k-fold.
+
+    Returns ``(folds, grouped)``.
+    """
+    y = np.asarray(y)
+    rows = np.arange(len(y))
+    stratify = task == "classification"
+    if groups is not None:
+        return group_kfold(y, groups, rows, n_splits, 1, seed=seed, stratify=stratify,
+                           what=f"the data (column '{group}')"), True
+    if stratify:
+        _check_folds_possible(y, n_splits, "the data")
+        it = StratifiedKFold(n_splits=n_splits, shuffle=True, random_state=seed).split(rows, y)
+    else:
+        it = KFold(n_splits=n_splits, shuffle=True, random_state=seed).split(rows)
+    return [Fold(0, k, np.sort(tr), np.sort(te)) for k, (tr, te) in enumerate(it)], False
+
+
+def inner_splits(
+    config,
+    y: np.ndarray,
+    rows: np.ndarray,
+    *,
+    seed: int,
+    groups: np.ndarray | None = None,
+    task: str = "classification",
+    n_splits: int | None = None,
+    n_repeats: int | None = None,
+) -> Splits:
+    """Folds drawn from ``rows`` only (one outer fold's training rows), as :class:`Splits` over all rows.
+
+    Grouped (whole groups out) when ``groups`` is given, else stratified repeated k-fold like
+    :func:`make_splits`. ``pool`` is ``rows``; there is no dev or test part, so no stage run on
+    these splits can read a row outside ``rows``.
+    """
+    y = np.asarray(y)
+    rows = np.sort(np.asarray(rows))
+    k = n_splits or config.n_splits
+    r = n_repeats or config.n_repeats
+    stratify = config.stratify and task == "classification"
+    if groups is not None:
+        folds = group_kfold(y, groups, rows, k, r, seed=seed, stratify=stratify,
+                            what=f"an outer fold's training rows (column '{config.group}')")
+    else:
+        if stratify:
+            _check_folds_possible(y[rows], k, "an outer fold's training rows")
+        folds = [Fold(i // k, i % k, rows[tr], rows[te]) for i, (tr, te) in enumerate(_kfold(y[rows], k, r, seed, stratify))]
+    return Splits("inner", tuple(folds), len(y), k, r, rows, None, None, groups is not None)

@@ -1,0 +1,108 @@
+"""Nested estimate: every choice inside an outer fold sees only its training rows; cached per fold."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from tests.conftest import make_toy_dataset
+from workbench.config import parse_study
+from workbench.data.dataset import Dataset
+from workbench.engine.fingerprint import hash_frame
+from workbench.engine.runner import run_study
+from workbench.engine.store import ResultStore
+
+
+def _config(stages: dict, *, splits: dict | None = None, name: str = "nested_toy"):
+    return parse_study({"name": name, "seed": 0, "data": {"source": "table", "path": "x.csv", "target": "slip_class"},
+                        "splits": splits or {"protocol": "repeated_kfold", "n_splits": 3, "n_repeats": 1},
+                        "executor": {"backend": "joblib", "n_jobs": 1}, "stages": stages}, "toy.yaml")
+
+
+SMALL = {"baselines": {"models": ["zero_r", "naive_bayes", "j48"]}, "significance": {"mcnemar": False},
+         "decision": {}, "nested_estimate": {"outer_folds": 3, "inner_splits": 2}}
+
+
+def test_outer_test_rows_never_reach_the_inner_chain_and_folds_are_cached(tmp_path):
+    ds = make_toy_dataset(n_per_class=40, n_runs=6)
+    out = run_study(_config(SMALL), dataset=ds, workdir=tmp_path)
+    ne = out.results["nested_estimate"]
+    assert ne.grouped and ne.group == "run" and len(ne.folds) == 3 and ne.cached_folds == 0
+    groups = ds.groups
+    seen = np.zeros(ds.n_rows, int)
+    for f in ne.folds:
+        assert np.intersect1d(f.inner_rows, f.test_rows).size == 0          # no choice saw an outer test row
+        assert not set(groups[f.inner_rows]) & set(groups[f.test_rows])     # whole runs out
+        seen[f.test_rows] += 1
+        assert set(f.metrics) >= {"accuracy", "kappa"}
+    assert (seen == 1).all()                                                # outer test folds partition the rows
+    acc = [f.metrics["accuracy"] for f in ne.folds]
+    est = ne.estimates["accuracy"]
+    assert est.estimate == pytest.approx(np.mean(acc)) and est.low < est.estimate < est.high
+    assert ne.steps["step"].iloc[-1] == "decision"
+    assert "3 outer folds" in ne.protocol and "2 x 1 grouped inner folds" in ne.protocol
+
+    # Resumable: drop one outer fold's cache entry and the nested stage's own entry; only that fold reruns.
+    store = ResultStore(tmp_path / "cache")
+    fold_keys = sorted(p.parent.name for p in (tmp_path / "cache").glob("*/*/meta.json")
+                       if '"nested_estimate.fold"' in p.read_text())
+    assert len(fold_keys) == 3
+    store._discard(store._dir(fold_keys[0]))
+    again = run_study(_config(SMALL), dataset=ds, workdir=tmp_path, only=["nested_estimate"], force=True)
+    ne2 = again.results["nested_estimate"]
+    assert ne2.cached_folds == 2
+    assert [f.metrics for f in ne2.folds] == [f.metrics for f in ne.folds]
+
+
+def test_row_level_outer_folds_without_a_run_column(tmp_path):
+    ds = make_toy_dataset(n_per_class=30)
+    frame = ds.frame.drop(columns=["run"])
+    ds = Dataset(frame=frame, features=ds.features, target=ds.target, task=ds.task, fingerprint=hash_frame(frame),
+                 source="toy", classes=ds.classes, continuous="slip", group=None)
+    stages = {**SMALL, "nested_estimate": {"outer_folds": 3, "inner_splits": 2}}
+    ne = run_study(_config(stages), dataset=ds, workdir=tmp_path).results["nested_estimate"]
+    assert not ne.grouped and "stratified outer folds" in ne.protocol
+    for f in ne.folds:
+        assert np.intersect1d(f.inner_rows, f.test_rows).size == 0
+
+
+def noise_dataset(seed: int = 0, n: int = 2000, p: int = 20, runs: int = 10) -> Dataset:
+    """Pure-noise features, 3 balanced classes, 10 runs: nothing is learnable."""
+    rng = np.random.default_rng(seed)
+    frame = pd.DataFrame(rng.normal(size=(n, p)), columns=[f"x{i:02d}" for i in range(p)])
+    frame["y"] = np.array(["a", "b", "c"])[rng.permutation(n) % 3]
+    frame["run"] = np.repeat(np.arange(runs), n // runs)
+    return Dataset(frame=frame, features=tuple(frame.columns[:p]), target="y", task="classification",
+                   fingerprint=hash_frame(frame), source="noise", classes=("a", "b", "c"), group="run")
+
+
+@pytest.mark.slow
+def test_selection_bias_on_pure_noise_is_removed_by_nesting(tmp_path):
+    """Paper-style chain looks above chance on noise; the nested interval contains 1/3 (fails if nesting leaks)."""
+    ds = noise_dataset()
+    stages = {
+        "filter_selection": {"threshold": 0.0, "methods": ["pearson"]},
+        "wrapper_selection": {"model": "j48", "sffs_max_features": 3},
+        "baselines": {"models": ["zero_r", "j48"]},
+        "tuning": {"sweep": {"model": "j48", "parameter": "min_samples_leaf", "values": [1, 10, 50]},
+                   "search": {"j48": {"model": "j48", "n_trials": 8}}, "inner_folds": 2},
+        "significance": {"mcnemar": False},
+        "decision": {"preference": ["j48 (tuned)"]},
+        "nested_estimate": {"inner_splits": 3, "max_trials": 8},
+    }
+    cfg = parse_study({"name": "noise", "seed": 0, "data": {"source": "table", "path": "x.csv", "target": "y"},
+                       "splits": {"protocol": "repeated_kfold", "n_splits": 5, "n_repeats": 1},
+                       "executor": {"backend": "joblib", "n_jobs": 2}, "stages": stages}, "noise.yaml")
+    out = run_study(cfg, dataset=ds, workdir=tmp_path)
+    dec, ne = out.results["decision"], out.results["nested_estimate"]
+    assert dec.chosen == "j48 (tuned)"
+    paper = dec.fold_scores.mean("accuracy")
+    est = ne.estimates["accuracy"]
+    assert paper > 1 / 3 + 0.01, paper                      # the chain "finds" signal in noise
+    assert est.low <= 1 / 3 <= est.high, est                # the procedure's honest estimate: chance
+    assert est.estimate < paper
+    for f in ne.folds:                                      # and the mechanism: no choice saw its outer test rows
+        assert np.intersect1d(f.inner_rows, f.test_rows).size == 0
+    steps = ne.steps.set_index("step")
+    assert steps.loc["feature selection", "gap"] > 0         # selection added optimism

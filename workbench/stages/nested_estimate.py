@@ -1,0 +1,235 @@
+"""Nested estimate of the whole selection procedure (the honest headline figure).
+
+Every CV figure of a selected or tuned model carries selection bias: the filter, the wrapper,
+the leaf sweep and the Optuna search chose on the same folds that then score the choice
+(Cawley & Talbot 2010; Varma & Simon 2006). This stage re-runs the study's **own** choosing chain
+-- the enabled ones of ``filter_selection``, ``wrapper_selection``, ``baselines``, ``tuning``,
+``significance`` and ``decision``, called through their stage interface with the study's own
+params -- inside each outer fold of an outer split, on that fold's training rows only:
+
+* outer split: whole runs out where the data has a run/group column (``StratifiedGroupKFold``),
+  else stratified k-fold (:func:`workbench.data.splits.outer_folds`); default 5 folds;
+* inner folds: drawn from the outer training rows only, with the same split builder
+  (:func:`workbench.data.splits.inner_splits`), grouped the same way; there is no dev or test part
+  inside, so no stage can read an outer test row;
+* the chosen model (and each intermediate step's pick) is refitted on the outer training rows and
+  scored once on the outer test fold.
+
+The procedure's expected accuracy and kappa (MAE for regression) is the mean over the outer folds
+with the t interval of :func:`workbench.stats.intervals.t_interval`. The optimism gap is shown step
+by step: for each step's pick, its inner CV mean (what a paper would report) minus its outer score;
+the growth of the gap from one step to the next is what that step's choosing added.
+
+A lighter inner protocol is allowed and said in the result (``protocol``): ``inner_splits`` x
+``inner_repeats`` folds instead of the study's, Optuna searches capped at ``max_trials`` trials;
+every choosing step still runs inside every outer fold. Each outer fold is cached in the store
+under its own key (a killed run resumes with the folds it finished) and the outer folds run in
+parallel on the study's executor (each fold's own fits run serially in its worker).
+"""
+
+from __future__ import annotations
+
+import graphlib
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from pydantic import Field
+
+from workbench.data.splits import Fold, inner_splits, outer_folds
+from workbench.engine.context import RunContext
+from workbench.engine.executor import SerialExecutor
+from workbench.engine.fingerprint import hash_arrays, hash_json, library_versions
+from workbench.engine.progress import Progress
+from workbench.engine.stage import StageParams, stage
+from workbench.engine.store import ResultStore
+from workbench.errors import ConfigError
+from workbench.evaluation import ModelSpec, fit_predict_holdout
+from workbench.stages import baselines as _baselines
+from workbench.stages import decision as _decision
+from workbench.stages import filter_selection as _filter
+from workbench.stages import significance as _significance
+from workbench.stages import tuning as _tuning
+from workbench.stages import wrapper_selection as _wrapper
+from workbench.stages._nested_steps import NestedEstimateResult, OuterFoldResult, assemble, step_picks
+from workbench.stats import classification_scores, confusion_matrix, regression_scores
+
+#: The choosing chain, re-run inside every outer fold (the study's enabled ones, in graph order).
+CHAIN = {s.name: s for s in (_filter.STAGE, _wrapper.STAGE, _baselines.STAGE, _tuning.STAGE, _significance.STAGE,
+                             _decision.STAGE)}
+VERSION = 1
+
+
+class NestedEstimateParams(StageParams):
+    """Parameters of the ``nested_estimate`` stage.
+
+    Attributes
+    ----------
+    outer_folds
+        Outer folds (whole runs out where the data has a run column).
+    group
+        Column whose groups the outer and inner folds keep whole (default: the dataset's run
+        column when it has one); ``""`` for row-level stratified outer folds.
+    inner_splits, inner_repeats
+        Inner folds (drawn from each outer training part); default ``min(study n_splits, 5)`` x 1.
+    max_trials
+        Cap on each Optuna family's ``n_trials`` inside an outer fold (None: the study's).
+    wrapper_max_features
+        Cap on the inner wrapper's SFFS subset size (None: the study's).
+    level
+        Confidence level of the interval.
+    row_level_test
+        With a grouped ``dev_cv_test`` study, also refit the chosen model on the *row-level*
+        (paper 001) dev/CV/test split and score its test part, for comparison with the paper.
+    """
+
+    outer_folds: int = Field(5, ge=2, le=50)
+    group: str | None = None
+    inner_splits: int | None = Field(None, ge=2, le=20)
+    inner_repeats: int = Field(1, ge=1, le=10)
+    max_trials: int | None = Field(20, ge=1)
+    wrapper_max_features: int | None = Field(None, ge=1)
+    level: float = Field(0.95, gt=0.5, lt=1.0)
+    row_level_test: bool = True
+
+
+@dataclass(frozen=True)
+class _OuterJob:
+    config: Any
+    dataset: Any
+    seed: int
+    workdir: Any
+    fold: Fold
+    params: NestedEstimateParams
+    chain: tuple[str, ...]
+    stage_params: dict[str, Any]
+    groups: np.ndarray | None
+    key: str
+
+
+def _lighter(name: str, p: Any, params: NestedEstimateParams) -> Any:
+    """The study's stage params with the allowed lightening (and without anything reading outside the pool)."""
+    if name == "filter_selection" and p.rows != "pool":
+        return p.model_copy(update={"rows": "pool"})
+    if name == "tuning":
+        search = {k: f.model_copy(update={"n_trials": min(f.n_trials, params.max_trials or f.n_trials)})
+                  for k, f in p.search.items()}
+        return p.model_copy(update={"search": search, "parallel_trials": False})
+    if name == "wrapper_selection" and params.wrapper_max_features is not None:
+        cap = min(p.sffs_max_features or params.wrapper_max_features, params.wrapper_max_features)
+        return p.model_copy(update={"sffs_max_features": cap})
+    if name == "significance":
+        return p.model_copy(update={"mcnemar": False, "five_by_two": False})
+    return p
+
+
+def _score(dataset, y_pred, rows) -> dict[str, float]:
+    y_true = dataset.y[rows]
+    if dataset.task == "classification":
+        s = classification_scores(y_true, np.asarray(y_pred, dtype=object), tuple(dataset.classes))
+        return {k: float(v) for k, v in s.items()}
+    return {k: float(v) for k, v in regression_scores(np.asarray(y_true, float), np.asarray(y_pred, float)).items()}
+
+
+def run_outer_fold(job: _OuterJob) -> OuterFoldResult:
+    """Run the choosing chain on one outer fold's training rows; score its picks on the outer test rows.
+
+    Runs in a worker; the result is written to the store under ``job.key`` before it returns, so a
+    killed run keeps every finished fold.
+    """
+    t0 = time.perf_counter()
+    ds, fold, params = job.dataset, job.fold, job.params
+    n_splits = params.inner_splits or min(job.config.splits.n_splits, 5)
+    inner = inner_splits(job.config.splits, ds.y, fold.train, seed=job.seed + 1000 * (fold.fold + 1),
+                         groups=job.groups, task=ds.task, n_splits=n_splits, n_repeats=params.inner_repeats)
+    ctx = RunContext(config=job.config, dataset=ds, splits=inner, seed=job.seed, executor=SerialExecutor(),
+                     progress=Progress(), workdir=job.workdir)
+    results: dict[str, Any] = {}
+    for name in job.chain:
+        spec = CHAIN[name]
+        inputs = {d: results[d] for d in spec.inputs if d in results}
+        results[name] = spec.fn(ctx, job.stage_params[name], **inputs)
+    picks = step_picks(results, ds)
+    rows = []
+    metrics: dict[str, float] = {}
+    confusion = None
+    for pick in picks:
+        _, pred, _, _ = fit_predict_holdout(pick.spec, ds, fold.train, fold.test, seed=ctx.seed_for("nested", pick.label),
+                                            features=pick.features)
+        outer = _score(ds, pred, fold.test)
+        rows.append({"step": pick.step, "label": pick.label, "features": " + ".join(pick.features),
+                     **{f"inner_{m}": v for m, v in pick.inner.items()},
+                     **{f"outer_{m}": outer.get(m, np.nan) for m in pick.inner}})
+        if pick.step == "decision":
+            metrics = outer
+            if ds.task == "classification":
+                confusion = confusion_matrix(ds.y[fold.test], np.asarray(pred, dtype=object), tuple(ds.classes))
+    chosen = picks[-1]
+    result = OuterFoldResult(
+        fold=fold.fold, train_rows=len(fold.train), test_rows=np.asarray(fold.test, np.int64),
+        test_groups=tuple(str(g) for g in np.unique(job.groups[fold.test])) if job.groups is not None else (),
+        inner_rows=np.asarray(inner.pool, np.int64), chosen=chosen.label, spec=chosen.spec, features=chosen.features,
+        metrics=metrics, steps=pd.DataFrame(rows), confusion=confusion, stages=job.chain,
+        seconds=time.perf_counter() - t0,
+    )
+    ResultStore(job.workdir / "cache").put(job.key, result, {"stage": "nested_estimate.fold", "fold": fold.fold,
+                                                            "study": job.config.name})
+    return result
+
+
+def _chain(ctx) -> tuple[str, ...]:
+    enabled = [n for n in CHAIN if n in ctx.config.stages]
+    graph = {n: {d for d in CHAIN[n].inputs if d in enabled} for n in enabled}
+    return tuple(graphlib.TopologicalSorter(graph).static_order())
+
+
+def _outer_groups(ctx, params: NestedEstimateParams) -> tuple[np.ndarray | None, str | None]:
+    ds = ctx.dataset
+    name = params.group if params.group is not None else (ds.group or "")
+    if not name:
+        return None, None
+    if name not in ds.frame:
+        if params.group is None:
+            return None, None
+        raise ConfigError(f"stages.nested_estimate.group: the data has no column {name!r}; "
+                          f"columns: {', '.join(map(str, ds.frame.columns))}")
+    return ds.frame[name].to_numpy(), name
+
+
+@stage("nested_estimate", version=VERSION, params=NestedEstimateParams)
+def nested_estimate(ctx, params: NestedEstimateParams, *, decision: _decision.DecisionResult,
+                    wrapper_selection=None, tuning=None, baselines=None) -> NestedEstimateResult:
+    """Re-run the choosing chain inside grouped outer folds; the procedure's honest score with its interval."""
+    ds = ctx.dataset
+    chain = _chain(ctx)
+    if "decision" not in chain:  # pragma: no cover - decision is a required input
+        raise ConfigError("stages.nested_estimate needs the decision stage")
+    groups, group = _outer_groups(ctx, params)
+    folds, grouped = outer_folds(ds.y, groups, params.outer_folds, seed=ctx.seed_for("nested", "outer") % (2**31),
+                                 task=ds.task, group=group or "run")
+    stage_params = {n: _lighter(n, ctx.config.stages[n], params) for n in chain}
+    store = ResultStore(ctx.workdir / "cache")
+    base = {"stage": "nested_estimate.fold", "version": VERSION, "params": params, "data": ds.fingerprint,
+            "chain": {n: [CHAIN[n].version, stage_params[n]] for n in chain}, "seed": ctx.seed, "libraries": library_versions(),
+            "config": ctx.config.splits}
+    jobs, cached = [], {}
+    for f in folds:
+        key = hash_json({**base, "fold": f.fold, "rows": hash_arrays(f.train, f.test)})
+        try:
+            cached[f.fold] = store.get(key)
+        except KeyError:
+            jobs.append(_OuterJob(ctx.config, ds, ctx.seed, ctx.workdir, f, params, chain, stage_params, groups, key))
+    with ctx.progress.task(f"nested estimate: {len(jobs)} outer folds ({len(cached)} cached)", len(jobs)) as advance:
+        done = ctx.executor.map(run_outer_fold, jobs, on_done=advance)
+    by_fold = {**cached, **{r.fold: r for r in done}}
+    fold_results = tuple(by_fold[f.fold] for f in folds)
+    return assemble(ctx, params, fold_results, grouped=grouped, group=group, chain=chain, cached=len(cached),
+                    decision=decision, wrapper=wrapper_selection, tuning=tuning, baselines=baselines,
+                    n_inner=params.inner_splits or min(ctx.config.splits.n_splits, 5))
+
+
+STAGE = nested_estimate
+
+__all__ = ["CHAIN", "STAGE", "NestedEstimateParams", "NestedEstimateResult", "OuterFoldResult", "run_outer_fold"]
