@@ -57,6 +57,11 @@ stages:
   significance: {metric: accuracy, mcnemar: true}
   decision: {}
   error_analysis: {}
+  nested_estimate:             # the honest headline: the whole chain re-run in 5 outer folds of whole runs
+    group: run
+    inner_splits: 3            # lighter inner protocol (the report says so): 3 grouped inner folds,
+    max_trials: 10             # 10 Optuna trials and SFFS up to 6 features inside each outer fold
+    wrapper_max_features: 6
   protocol_comparison:          # the same models under the published folds and grouped-by-run folds
     honest: group_kfold
     group: run

@@ -20,6 +20,7 @@ splits:
   protocol: repeated_holdout
   test_size: 0.333
   n_repeats: 10
+  group: run                   # whole drives held out in each repetition (rows of one drive are autocorrelated)
   stratify: false
 stages:
   eda: {}

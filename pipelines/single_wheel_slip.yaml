@@ -13,10 +13,12 @@ data:
   features: {variance_window: 30, features: [torque_abs, var_accel_x, var_gyro_y, var_accel_z]}
   labels: {edges: [30, 60], names: [low, moderate, high]}
 splits:
-  protocol: dev_cv_test        # paper 001: 20 % dev, 60 % CV, 20 % untouched test
+  protocol: dev_cv_test        # paper 001: 20 % dev, 60 % CV, 20 % untouched test ...
   fractions: [0.2, 0.6, 0.2]
-  n_splits: 10
-  n_repeats: 10                # Weka Experimenter's 10 x 10 CV for the paired tests
+  group: run                   # ... of whole runs (2 dev, 6 CV, 2 test): no test row has a 100 Hz neighbour in
+                               # training; the nested_estimate section shows paper 001's row-level split beside it
+  n_splits: 3                  # grouped CV folds over the 6 CV runs (train on 4 runs, test on 2) ...
+  n_repeats: 10                # ... repeated 10 times with another run assignment for the paired tests
 executor: {backend: joblib, n_jobs: -1}
 stages:
   calibration: {}             # simulated vs papers 000/001, computed by this run
@@ -33,5 +35,6 @@ stages:
   significance: {metric: accuracy, mcnemar: true}
   decision: {}
   error_analysis: {}
+  nested_estimate: {}          # the honest headline: the whole chain re-run in 5 grouped outer folds
 report:
   title: "Single-wheel slip: model selection (paper 001 procedure, simulated data)"

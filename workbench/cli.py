@@ -39,7 +39,29 @@ def cmd_validate(args) -> int:
     config = load_study(args.study)
     order = stage_order(config, REGISTRY, str(args.study))
     _say(args, f"{args.study}: valid study '{config.name}' with stages: {', '.join(order) or '(none)'}")
+    try:
+        warnings = misleading_figure_warnings(config)
+    except WorkbenchError as exc:  # validation of the file passed; the data check is a bonus
+        warnings = [{"message": f"the data could not be opened to check for misleading figures: {exc}"}]
+    for w in warnings:
+        print(f"warning: {one_paragraph(w['message'])}")
     return 0
+
+
+def misleading_figure_warnings(config) -> list[dict]:
+    """Warnings where a figure of this study would mislead (opens the data and makes the folds; fits nothing)."""
+    from workbench.data.sources import load_dataset
+    from workbench.data.splits import make_splits
+    from workbench.engine.runner import default_workdir
+    from workbench.engine.store import ResultStore
+    from workbench.report.misleading import study_warnings
+
+    ds = load_dataset(config, store=ResultStore(default_workdir() / "cache"))
+    group = config.splits.group
+    splits = make_splits(config.splits, ds.y, seed=config.seed, task=ds.task,
+                         groups=ds.frame[group].to_numpy() if group in ds.frame else None)
+    nested = "nested_estimate" in config.stages and bool(ds.group) and ds.group in ds.frame
+    return study_warnings(config, ds, splits, list(config.stages), nested_grouped=nested)
 
 
 def cmd_run(args) -> int:
@@ -56,6 +78,9 @@ def cmd_run(args) -> int:
     for rec in outcome.records:
         _say(args, f"  {rec.name:<28} {'cached' if rec.cache_hit else 'ran':<7} {rec.seconds:8.2f} s")
     _say(args, f"study '{config.name}' done in {outcome.manifest['total_seconds']:.1f} s; manifest {outcome.manifest_path}")
+    from workbench.report.summary import run_summary, summary_text
+
+    _say(args, summary_text(run_summary(outcome, getattr(args, "out", "reports"))))
     if args.report:
         return cmd_report(args)
     return 0

@@ -254,14 +254,16 @@ class SplitConfig(Strict):
     """Column naming the groups for group-aware protocols (``block_kfold``: the block column)."""
     stratify: bool = True
     grouped: bool | None = None
-    """``dev_cv_test`` only: put whole groups (runs) of ``group`` into dev, CV and test, and make the
-    CV folds grouped too. Default (None): true when the study file names ``group`` explicitly."""
+    """``dev_cv_test``: put whole groups (runs) of ``group`` into dev, CV and test, and make the CV folds
+    grouped too; ``repeated_holdout``: hold out whole groups in every repetition. Default (None): true
+    when the study file names ``group`` explicitly with one of these protocols."""
 
     @model_validator(mode="before")
     @classmethod
     def _grouped_default(cls, data: Any) -> Any:
         if isinstance(data, Mapping) and data.get("grouped") is None:
-            data = {**data, "grouped": data.get("protocol") == "dev_cv_test" and data.get("group") is not None}
+            data = {**data, "grouped": data.get("protocol") in ("dev_cv_test", "repeated_holdout")
+                    and data.get("group") is not None}
         return data
 
     @field_validator("fractions")

@@ -13,6 +13,9 @@ makes its own. Protocols (``splits.protocol`` in the study file):
     untouched test part, by ``fractions`` (default 20/60/20), all stratified. With ``group:``
     (``grouped: true``) whole runs go to dev, CV and test (:func:`grouped_parts`) and the CV folds
     are grouped too, so no test row has a 100 Hz neighbour in training.
+``repeated_holdout``
+    paper 002: ``n_repeats`` random hold-outs of ``test_size``; with ``group:`` whole groups
+    (drives, runs) are held out in each (``GroupShuffleSplit``; the share is of groups, not rows).
 ``group_kfold``
     k folds of whole groups (runs), repeated r times with a different group assignment;
     stratified by class where possible (StratifiedGroupKFold).
@@ -37,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 from sklearn.model_selection import (
     GroupKFold,
+    GroupShuffleSplit,
     KFold,
     LeaveOneGroupOut,
     RepeatedKFold,
@@ -224,6 +228,19 @@ def make_splits(
         else:
             folds.extend(group_kfold(y, groups, all_rows, config.n_splits, config.n_repeats, seed=seed,
                                      stratify=stratify, what=f"'{config.group}'"))
+    elif protocol == "repeated_holdout" and getattr(config, "grouped", False):
+        if groups is None:
+            raise ConfigError(f"splits.group: the grouped 'repeated_holdout' protocol needs a group column "
+                              f"'{config.group}' in the data; it has none")
+        grouped = True
+        n_groups = len(np.unique(groups))
+        if n_groups < 2:
+            raise ConfigError(f"splits.group: a grouped hold-out needs at least 2 groups in '{config.group}', "
+                              f"found {n_groups}")
+        for r in range(config.n_repeats):
+            tr, te = next(GroupShuffleSplit(n_splits=1, test_size=config.test_size, random_state=seed + r).split(
+                all_rows, None, np.asarray(groups)))
+            folds.append(Fold(r, 0, np.sort(tr), np.sort(te)))
     elif protocol == "repeated_holdout":
         # paper 002: n_repeats independent random hold-outs of test_size (66.7/33.3)
         for r in range(config.n_repeats):

@@ -28,6 +28,7 @@ from workbench.report import html as page
 from workbench.report.model import ReportContext, Section, Text
 from workbench.report.sections import find_section
 from workbench.report.sections import header as header_section
+from workbench.report.summary import INDEX_COLUMNS, build_summary, index_columns, index_verdict, summary_section
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +50,8 @@ class IndexEntry:
     verdict: str
     simulated: bool = False
     finished: str = ""
+    columns: tuple[str, ...] = ()
+    """The answer's comparison columns (:data:`INDEX_COLUMNS`), formatted."""
 
 
 @dataclass(frozen=True)
@@ -254,6 +257,8 @@ def build_study_report(
     manifest, results, dataset, splits = _load_run(config, workdir, dataset)
     rc = ReportContext(config=config, dataset=dataset, splits=splits, manifest=manifest, results=results)
     page_sections, by_stage = build_sections(manifest, rc, sections=sections, strict=strict)
+    answer = build_summary(rc, links=answer_links(config, folder, workdir))
+    page_sections.insert(0, summary_section(answer))  # the answer first (the "summary" section opens by default)
 
     simulated = header_section.is_simulated(manifest, rc)
     title = config.report.title or config.name
@@ -286,12 +291,22 @@ def build_study_report(
     page.write_plotly_js(out_root)
     path = folder / "index.html"
     page.write_atomic(path, text)
-    entry = IndexEntry(config.name, path, verdict(by_stage, manifest), simulated, str(manifest.get("finished", "")))
-    summary = {**asdict(entry), "path": "index.html", "title": title, "bytes": size}
+    line = index_verdict(answer) if answer.get("headline") else verdict(by_stage, manifest)
+    entry = IndexEntry(config.name, path, line, simulated, str(manifest.get("finished", "")), index_columns(answer))
+    summary = {**answer, **asdict(entry), "path": "index.html", "title": title, "bytes": size}
+    summary.pop("columns", None)
     page.write_atomic(folder / SUMMARY_FILE, json.dumps(summary, indent=1))
     if update_index:
         render_index(index_entries(out_root), out_root)
     return StudyReport(path, tuple(page_sections), entry, size)
+
+
+def answer_links(config: Any, folder: Path, workdir: Path) -> dict[str, str]:
+    """Model file, study file and manifest of a study, for its answer summary."""
+    links = {"study_file": _study_file(config), "manifest": str(workdir / "runs" / config.name / "latest.json")}
+    if "decision" in config.stages:
+        links = {"model_file": str(folder / "model.wbm"), **links}
+    return links
 
 
 def render_study_report(
@@ -352,7 +367,7 @@ def index_entries(out_root: str | Path) -> list[IndexEntry]:
             data = json.loads(summary.read_text())
             entries.append(
                 IndexEntry(str(data["study"]), summary.parent / "index.html", str(data.get("verdict", "")),
-                           bool(data.get("simulated")), str(data.get("finished", "")))
+                           bool(data.get("simulated")), str(data.get("finished", "")), index_columns(data))
             )
         except (OSError, ValueError, KeyError, TypeError):
             log.warning("ignoring unreadable %s", summary)
@@ -366,8 +381,9 @@ def render_index(entries: Iterable[IndexEntry], out_root: str | Path) -> Path:
     rows = []
     for e in sorted(entries, key=lambda e: e.study):
         href = Path(os.path.relpath(Path(e.path).resolve(), root.resolve())).as_posix()
-        rows.append(page.IndexRow(e.study, href, e.verdict, e.simulated, e.finished))
-    text = page.render_index_page(rows, footer=[f"Generated {time.strftime('%Y-%m-%dT%H:%M:%S%z')}"])
+        rows.append(page.IndexRow(e.study, href, e.verdict, e.simulated, e.finished, e.columns))
+    text = page.render_index_page(rows, footer=[f"Generated {time.strftime('%Y-%m-%dT%H:%M:%S%z')}"],
+                                  columns=INDEX_COLUMNS)
     path = root / "index.html"
     page.write_atomic(path, text)
     return path

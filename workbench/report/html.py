@@ -363,22 +363,26 @@ class IndexRow:
     verdict: str
     simulated: bool = False
     finished: str = ""
+    columns: tuple[str, ...] = ()
+    """Extra cells (the answers' comparison columns), in the order of ``render_index_page(columns=...)``."""
 
 
 def render_index_page(rows: Sequence[IndexRow], *, title: str = "Slip workbench reports",
-                      footer: Iterable[str] = ()) -> str:
-    """The index page linking every study report with its one-line verdict."""
+                      footer: Iterable[str] = (), columns: Sequence[str] = ()) -> str:
+    """The index page linking every study report with its one-line verdict (and the answers' columns)."""
     if rows:
         body_rows = "".join(
             f'<tr><td><a href="{esc(r.href)}">{esc(r.study)}</a></td>'
-            f'<td class="verdict">{esc(r.verdict)}</td>'
+            + "".join(f"<td>{esc(c)}</td>" for c in (tuple(r.columns) + ("-",) * len(columns))[:len(columns)])
+            + f'<td class="verdict">{esc(r.verdict)}</td>'
             f"<td>{'simulated' if r.simulated else 'real / user data'}</td><td>{esc(r.finished)}</td></tr>"
             for r in rows
         )
         table = (
             '<div class="wb-table-wrap"><table class="wb-table wb-sortable wb-index" id="tbl-studies"><thead><tr>'
             '<th scope="col" aria-sort="none" tabindex="0">Study</th>'
-            '<th scope="col" aria-sort="none" tabindex="0">Verdict</th>'
+            + "".join(f'<th scope="col" aria-sort="none" tabindex="0">{esc(c)}</th>' for c in columns)
+            + '<th scope="col" aria-sort="none" tabindex="0">Verdict</th>'
             '<th scope="col" aria-sort="none" tabindex="0">Data</th>'
             '<th scope="col" aria-sort="none" tabindex="0">Run finished</th>'
             f"</tr></thead><tbody>{body_rows}</tbody></table></div>"

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -311,3 +312,35 @@ def summary_text(s: Mapping[str, Any]) -> str:
     lines += [f"  {k:<{width}}  {v}" for k, v in summary_lines(s)]
     lines += [f"  warning: {w['message']}" for w in s.get("warnings") or []]
     return "\n".join(lines)
+
+
+#: Columns of the study index that compare the studies' answers.
+INDEX_COLUMNS = ("Model", "Honest figure", "95 % CI", "Optimistic", "Gap", "ZeroR", "Published", "Warnings")
+
+
+def index_columns(s: Mapping[str, Any]) -> tuple[str, ...]:
+    """The :data:`INDEX_COLUMNS` of one study, formatted (``"-"`` where the study has no such figure)."""
+    def val(fig: Any) -> str:
+        if not isinstance(fig, Mapping) or fig.get("value") is None:
+            return "-"
+        return f"{fig.get('metric', '')} {fig['value']:.3f}"
+
+    head = s.get("headline") if isinstance(s.get("headline"), Mapping) else None
+    ci = head.get("ci") if head else None
+    ci_text = f"{ci[0]:.3f} to {ci[1]:.3f}" if ci and None not in ci else "-"
+    gap = s.get("gap")
+    return (str(s.get("model") or "-"), val(head), ci_text, val(s.get("optimistic")),
+            "-" if gap is None else f"{gap:+.3f}", val(s.get("zero_r")), val(s.get("published")),
+            str(len(s.get("warnings") or [])))
+
+
+def run_summary(outcome: Any, out_root: str = "reports") -> dict[str, Any]:
+    """The answer of a finished :func:`~workbench.engine.runner.run_study` (what ``workbench run`` prints)."""
+    ctx = outcome.context
+    cfg = ctx.config
+    rc = ReportContext(config=cfg, dataset=ctx.dataset, splits=ctx.splits, manifest=outcome.manifest,
+                       results=outcome.results)
+    links = {"study_file": cfg.source_path or f"pipelines/{cfg.name}.yaml", "manifest": str(outcome.manifest_path)}
+    if "decision" in outcome.results:
+        links = {"model_file": str(Path(out_root) / cfg.name / "model.wbm"), **links}
+    return build_summary(rc, links=links)

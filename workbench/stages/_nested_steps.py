@@ -144,11 +144,20 @@ def step_picks(results: dict[str, Any], dataset: Any) -> list[StepPick]:
     return picks
 
 
-def _interval(values: list[float], level: float) -> Interval:
+#: Range of the bounded metrics; their t intervals are clipped to it.
+BOUNDS = {"accuracy": (0.0, 1.0), "kappa": (-1.0, 1.0)}
+
+
+def _interval(values: list[float], level: float, metric: str) -> Interval:
     x = np.asarray([v for v in values if np.isfinite(v)], float)
     if x.size == 0:
         return Interval(math.nan, math.nan, math.nan, level, "t over outer folds", 0)
-    return t_interval(x, level)
+    ci = t_interval(x, level)
+    if metric in BOUNDS and x.size > 1:
+        lo, hi = BOUNDS[metric]
+        ci = Interval(ci.estimate, max(ci.low, lo), min(ci.high, hi), level,
+                      f"{ci.method}, clipped to [{lo:g}, {hi:g}]", ci.n)
+    return ci
 
 
 def _protocol_text(ctx, params, grouped: bool, group: str | None, n_inner: int, chain: tuple[str, ...]) -> str:
@@ -200,7 +209,7 @@ def assemble(ctx, params, folds, *, grouped: bool, group: str | None, chain: tup
     metrics = metrics_for(ds.task)
     higher = HIGHER_IS_BETTER[metrics[0]]
     sign = 1.0 if higher else -1.0
-    estimates = {m: _interval([f.metrics.get(m, math.nan) for f in folds], params.level) for m in metrics}
+    estimates = {m: _interval([f.metrics.get(m, math.nan) for f in folds], params.level, m) for m in metrics}
     optimistic = _means(decision.fold_scores, metrics)
     paper = {p.step: p for p in step_picks({"wrapper_selection": wrapper, "tuning": tuning, "decision": decision}, ds)}
     frames = pd.concat([f.steps for f in folds], ignore_index=True)
