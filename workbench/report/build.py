@@ -28,7 +28,13 @@ from workbench.report import html as page
 from workbench.report.model import ReportContext, Section, Text
 from workbench.report.sections import find_section
 from workbench.report.sections import header as header_section
-from workbench.report.summary import INDEX_COLUMNS, build_summary, index_columns, index_verdict, summary_section
+from workbench.report.summary import (
+    INDEX_COLUMNS,
+    build_summary,
+    index_columns,
+    index_verdict,
+    summary_section,
+)
 
 log = logging.getLogger(__name__)
 

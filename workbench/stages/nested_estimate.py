@@ -32,6 +32,7 @@ from __future__ import annotations
 import graphlib
 import time
 from dataclasses import dataclass
+from importlib import import_module
 from typing import Any
 
 import numpy as np
@@ -43,10 +44,10 @@ from workbench.engine.context import RunContext
 from workbench.engine.executor import SerialExecutor
 from workbench.engine.fingerprint import hash_arrays, hash_json, library_versions
 from workbench.engine.progress import Progress
-from workbench.engine.stage import StageParams, stage
+from workbench.engine.stage import StageParams, StageSpec, stage
 from workbench.engine.store import ResultStore
 from workbench.errors import ConfigError
-from workbench.evaluation import ModelSpec, fit_predict_holdout
+from workbench.evaluation import fit_predict_holdout
 from workbench.stages import baselines as _baselines
 from workbench.stages import decision as _decision
 from workbench.stages import filter_selection as _filter
@@ -144,11 +145,15 @@ def run_outer_fold(job: _OuterJob) -> OuterFoldResult:
     n_splits = params.inner_splits or min(job.config.splits.n_splits, 5)
     inner = inner_splits(job.config.splits, ds.y, fold.train, seed=job.seed + 1000 * (fold.fold + 1),
                          groups=job.groups, task=ds.task, n_splits=n_splits, n_repeats=params.inner_repeats)
-    ctx = RunContext(config=job.config, dataset=ds, splits=inner, seed=job.seed, executor=SerialExecutor(),
+    # One Optuna SQLite file per outer fold (the folds run in parallel; SQLite serialises writers badly);
+    # a server database named by the study is shared as it is.
+    config = job.config if job.config.optuna.storage else job.config.model_copy(
+        update={"name": f"{job.config.name}.nested-{fold.fold}"})
+    ctx = RunContext(config=config, dataset=ds, splits=inner, seed=job.seed, executor=SerialExecutor(),
                      progress=Progress(), workdir=job.workdir)
     results: dict[str, Any] = {}
     for name in job.chain:
-        spec = CHAIN[name]
+        spec = _spec(name)
         inputs = {d: results[d] for d in spec.inputs if d in results}
         results[name] = spec.fn(ctx, job.stage_params[name], **inputs)
     picks = step_picks(results, ds)
@@ -179,9 +184,27 @@ def run_outer_fold(job: _OuterJob) -> OuterFoldResult:
     return result
 
 
+def _spec(name: str) -> StageSpec:
+    """The stage spec of ``name``: one of :data:`CHAIN`, else the ``STAGE`` of ``workbench/stages/<name>.py``."""
+    if name in CHAIN:
+        return CHAIN[name]
+    spec = getattr(import_module(f"workbench.stages.{name}"), "STAGE", None)
+    if not isinstance(spec, StageSpec):  # pragma: no cover - a stage input always names a stage module
+        raise ConfigError(f"stages.nested_estimate: cannot find the stage {name!r} the decision depends on")
+    return spec
+
+
 def _chain(ctx) -> tuple[str, ...]:
-    enabled = [n for n in CHAIN if n in ctx.config.stages]
-    graph = {n: {d for d in CHAIN[n].inputs if d in enabled} for n in enabled}
+    """The study's enabled stages upstream of the decision (and the decision), in graph order."""
+    enabled = set(ctx.config.stages)
+    graph: dict[str, set[str]] = {}
+    todo = ["decision"]
+    while todo:
+        name = todo.pop()
+        if name in graph:
+            continue
+        graph[name] = {d for d in _spec(name).inputs if d in enabled}
+        todo.extend(graph[name])
     return tuple(graphlib.TopologicalSorter(graph).static_order())
 
 
@@ -212,7 +235,7 @@ def nested_estimate(ctx, params: NestedEstimateParams, *, decision: _decision.De
     stage_params = {n: _lighter(n, ctx.config.stages[n], params) for n in chain}
     store = ResultStore(ctx.workdir / "cache")
     base = {"stage": "nested_estimate.fold", "version": VERSION, "params": params, "data": ds.fingerprint,
-            "chain": {n: [CHAIN[n].version, stage_params[n]] for n in chain}, "seed": ctx.seed, "libraries": library_versions(),
+            "chain": {n: [_spec(n).version, stage_params[n]] for n in chain}, "seed": ctx.seed, "libraries": library_versions(),
             "config": ctx.config.splits}
     jobs, cached = [], {}
     for f in folds:
@@ -223,6 +246,8 @@ def nested_estimate(ctx, params: NestedEstimateParams, *, decision: _decision.De
             jobs.append(_OuterJob(ctx.config, ds, ctx.seed, ctx.workdir, f, params, chain, stage_params, groups, key))
     with ctx.progress.task(f"nested estimate: {len(jobs)} outer folds ({len(cached)} cached)", len(jobs)) as advance:
         done = ctx.executor.map(run_outer_fold, jobs, on_done=advance)
+    for job, r in zip(jobs, done, strict=True):  # a remote (Dask) worker's store is not this one
+        store.put(job.key, r, {"stage": "nested_estimate.fold", "fold": r.fold, "study": ctx.config.name})
     by_fold = {**cached, **{r.fold: r for r in done}}
     fold_results = tuple(by_fold[f.fold] for f in folds)
     return assemble(ctx, params, fold_results, grouped=grouped, group=group, chain=chain, cached=len(cached),
