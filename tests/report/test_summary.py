@@ -24,6 +24,7 @@ def toy_run(tmp_path_factory):
     return cfg, ds, wd, run_study(cfg, dataset=ds, workdir=wd)
 
 
+@pytest.mark.slow
 def test_run_summary_headlines_the_nested_figure(toy_run):
     cfg, ds, wd, out = toy_run
     s = run_summary(out)
@@ -45,6 +46,7 @@ def test_run_summary_headlines_the_nested_figure(toy_run):
     json.dumps(s)  # JSON-able
 
 
+@pytest.mark.slow
 def test_report_opens_with_the_answer_and_writes_summary_json(toy_run, tmp_path):
     cfg, ds, wd, _ = toy_run
     report = build_study_report(cfg, tmp_path / "reports", wd, dataset=ds, strict=True)

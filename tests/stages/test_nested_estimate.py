@@ -24,6 +24,7 @@ SMALL = {"baselines": {"models": ["zero_r", "naive_bayes", "j48"]}, "significanc
          "decision": {}, "nested_estimate": {"outer_folds": 3, "inner_splits": 2}}
 
 
+@pytest.mark.slow
 def test_outer_test_rows_never_reach_the_inner_chain_and_folds_are_cached(tmp_path):
     ds = make_toy_dataset(n_per_class=40, n_runs=6)
     out = run_study(_config(SMALL), dataset=ds, workdir=tmp_path)
@@ -55,6 +56,7 @@ def test_outer_test_rows_never_reach_the_inner_chain_and_folds_are_cached(tmp_pa
     assert [f.metrics for f in ne2.folds] == [f.metrics for f in ne.folds]
 
 
+@pytest.mark.slow
 def test_row_level_outer_folds_without_a_run_column(tmp_path):
     ds = make_toy_dataset(n_per_class=30)
     frame = ds.frame.drop(columns=["run"])
@@ -106,3 +108,27 @@ def test_selection_bias_on_pure_noise_is_removed_by_nesting(tmp_path):
         assert np.intersect1d(f.inner_rows, f.test_rows).size == 0
     steps = ne.steps.set_index("step")
     assert steps.loc["feature selection", "gap"] > 0         # selection added optimism
+
+
+def test_gap_table_hand_computed():
+    from workbench.stages._nested_steps import gap_table
+
+    frames = pd.DataFrame([
+        # fold 0 and fold 1: inner (reported) and outer (honest) accuracy of each step's pick
+        {"step": "no selection", "label": "j48 (all)", "inner_accuracy": 0.50, "outer_accuracy": 0.50},
+        {"step": "feature selection", "label": "j48 (x1)", "inner_accuracy": 0.60, "outer_accuracy": 0.50},
+        {"step": "decision", "label": "j48", "inner_accuracy": 0.64, "outer_accuracy": 0.48},
+        {"step": "no selection", "label": "j48 (all)", "inner_accuracy": 0.52, "outer_accuracy": 0.48},
+        {"step": "feature selection", "label": "j48 (x2)", "inner_accuracy": 0.62, "outer_accuracy": 0.50},
+        {"step": "decision", "label": "j48", "inner_accuracy": 0.66, "outer_accuracy": 0.50},
+    ])
+    t = gap_table(frames, {}, ("accuracy",), 1.0).set_index("step")
+    assert list(t.index) == ["no selection", "feature selection", "decision"]
+    assert t.loc["no selection", "gap"] == pytest.approx(0.02)         # (0.51 - 0.49)
+    assert t.loc["feature selection", "gap"] == pytest.approx(0.11)    # (0.61 - 0.50)
+    assert t.loc["feature selection", "added"] == pytest.approx(0.09)  # selection added 9 points
+    assert t.loc["decision", "added"] == pytest.approx(0.16 - 0.11)
+    assert t.loc["feature selection", "picks"] == "j48 (x1), j48 (x2)"
+    err = gap_table(frames.rename(columns={"inner_accuracy": "inner_mae", "outer_accuracy": "outer_mae"}), {},
+                    ("mae",), -1.0).set_index("step")
+    assert err.loc["feature selection", "gap"] == pytest.approx(-0.11)  # for an error, inner < outer is optimism

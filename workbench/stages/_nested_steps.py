@@ -202,17 +202,13 @@ def row_level_comparison(ctx, decision: Any) -> pd.DataFrame | None:
     return pd.DataFrame(rows)
 
 
-def assemble(ctx, params, folds, *, grouped: bool, group: str | None, chain: tuple[str, ...], cached: int,
-             decision: Any, wrapper: Any, tuning: Any, baselines: Any, n_inner: int):
-    """The :class:`~workbench.stages.nested_estimate.NestedEstimateResult` from the outer folds' results."""
-    ds = ctx.dataset
-    metrics = metrics_for(ds.task)
-    higher = HIGHER_IS_BETTER[metrics[0]]
-    sign = 1.0 if higher else -1.0
-    estimates = {m: _interval([f.metrics.get(m, math.nan) for f in folds], params.level, m) for m in metrics}
-    optimistic = _means(decision.fold_scores, metrics)
-    paper = {p.step: p for p in step_picks({"wrapper_selection": wrapper, "tuning": tuning, "decision": decision}, ds)}
-    frames = pd.concat([f.steps for f in folds], ignore_index=True)
+def gap_table(frames: pd.DataFrame, paper: dict[str, StepPick], metrics: tuple[str, ...], sign: float) -> pd.DataFrame:
+    """The optimism gap per step from the outer folds' step rows (see the module docstring).
+
+    ``frames`` holds one row per (outer fold, step) with ``inner_<m>`` and ``outer_<m>``; each step's
+    row averages them over the folds, ``gap = sign * (inner - outer)`` on the first metric and
+    ``added`` = this step's gap minus the previous step's (the first step: its whole gap).
+    """
     rows, previous = [], None
     for step in [s for s in STEP_ORDER if s in set(frames["step"])]:
         part = frames[frames["step"] == step]
@@ -226,13 +222,27 @@ def assemble(ctx, params, folds, *, grouped: bool, group: str | None, chain: tup
         row["picks"] = ", ".join(dict.fromkeys(part["label"]))
         previous = row["gap"]
         rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def assemble(ctx, params, folds, *, grouped: bool, group: str | None, chain: tuple[str, ...], cached: int,
+             decision: Any, wrapper: Any, tuning: Any, baselines: Any, n_inner: int):
+    """The :class:`~workbench.stages.nested_estimate.NestedEstimateResult` from the outer folds' results."""
+    ds = ctx.dataset
+    metrics = metrics_for(ds.task)
+    higher = HIGHER_IS_BETTER[metrics[0]]
+    sign = 1.0 if higher else -1.0
+    estimates = {m: _interval([f.metrics.get(m, math.nan) for f in folds], params.level, m) for m in metrics}
+    optimistic = _means(decision.fold_scores, metrics)
+    paper = {p.step: p for p in step_picks({"wrapper_selection": wrapper, "tuning": tuning, "decision": decision}, ds)}
+    steps = gap_table(pd.concat([f.steps for f in folds], ignore_index=True), paper, metrics, sign)
     notes = []
     if cached:
         notes.append(f"{cached} of {len(folds)} outer folds were loaded from the cache (an earlier, interrupted or "
                      "identical run).")
     return NestedEstimateResult(
         metric=metrics[0], metrics=metrics, higher_is_better=higher, estimates=estimates, optimistic=optimistic,
-        steps=pd.DataFrame(rows), folds=tuple(folds), protocol=_protocol_text(ctx, params, grouped, group, n_inner,
+        steps=steps, folds=tuple(folds), protocol=_protocol_text(ctx, params, grouped, group, n_inner,
                                                                               chain),
         grouped=grouped, group=group, chain=chain, choices=tuple(f.chosen for f in folds),
         classes=tuple(ds.classes) if ds.classes else None, cached_folds=cached,
