@@ -230,6 +230,15 @@ def build_summary(rc: ReportContext, *, links: Mapping[str, str] | None = None,
             w = wilson_interval(int(round(acc * n)), n)
             test = _figure("accuracy", acc, f"test set of {n} rows, read once after the decision "
                            f"({'grouped' if rc.splits.grouped else 'row-level'})", (w.low, w.high))
+    row_level = None
+    if ne is not None and ne.row_level is not None:
+        for _, r in ne.row_level.iterrows():
+            fig = _figure("accuracy", r["accuracy"], f"{r['protocol']}, {int(r['test_rows'])} test rows, Wilson "
+                          "interval", (r["ci_low"], r["ci_high"]))
+            if str(r["protocol"]).startswith("row-level"):
+                row_level = fig
+            elif test is None:
+                test = fig
     return {
         "study": cfg.name,
         "model": model,
@@ -239,6 +248,7 @@ def build_summary(rc: ReportContext, *, links: Mapping[str, str] | None = None,
         "optimistic": opt,
         "gap": _num(gap),
         "test": test,
+        "row_level_test": row_level,
         "zero_r": _zero_r(results, ds),
         "published": _published(results, spec_name),
         "failure_mode": _worst_cell(confusion, getattr(ds, "classes", None)),
@@ -274,6 +284,9 @@ def summary_lines(s: Mapping[str, Any]) -> list[tuple[str, str]]:
     ]
     if s.get("test"):
         rows.append(("Test set", _fmt(s["test"]) + f" -- {s['test']['protocol']}"))
+    if s.get("row_level_test"):
+        rows.append(("Row-level test (paper 001)", _fmt(s["row_level_test"])
+                     + f" -- {s['row_level_test']['protocol']}"))
     rows += [
         ("ZeroR", _fmt(s.get("zero_r")) + (f" -- {s['zero_r']['protocol']}" if s.get("zero_r") else "")),
         ("Published", "none" if not pub else f"{pub['metric']} {pub['value']:.3f}"
