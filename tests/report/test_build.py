@@ -73,7 +73,7 @@ def test_report_has_a_section_per_stage_run_from_the_cache(toy_run):
     cfg, ds, outcome, tmp_path = toy_run
     report = render(cfg, ds, tmp_path)
     assert report.path == (tmp_path / "reports" / "toy" / "index.html").resolve()
-    assert [s.id for s in report.sections] == ["overview", "first", "second"]  # third not run: absent
+    assert [s.id for s in report.sections] == ["summary", "overview", "first", "second"]  # third not run
     text = report.path.read_text()
     assert 'id="sec-third"' not in text and "Third stage" not in text
     # numbers come from the cached results (3 decimals as the section asked)
@@ -118,8 +118,8 @@ def test_failing_section_shows_an_error_block_and_the_rest_renders(toy_run):
 
     report = render(cfg, ds, tmp_path, sections={**SECTIONS, "first": broken})
     ids = [s.id for s in report.sections]
-    assert ids == ["overview", "first", "second"]
-    assert "ValueError: bad <b>input</b>" in report.sections[1].blocks[0].text
+    assert ids == ["summary", "overview", "first", "second"]  # the answer first, then the overview
+    assert "ValueError: bad <b>input</b>" in report.sections[2].blocks[0].text
     assert "bad &lt;b&gt;input&lt;/b&gt;" in report.path.read_text()
     with pytest.raises(ValueError, match="bad"):
         render(cfg, ds, tmp_path, sections={**SECTIONS, "first": broken}, strict=True)
@@ -128,7 +128,7 @@ def test_failing_section_shows_an_error_block_and_the_rest_renders(toy_run):
         return {"oops": 1}
 
     report = render(cfg, ds, tmp_path, sections={**SECTIONS, "first": not_a_section})
-    assert "expected a Section" in report.sections[1].blocks[0].text
+    assert "expected a Section" in report.sections[2].blocks[0].text
 
 
 def test_no_cached_run_is_a_clear_user_error(tmp_path):
