@@ -58,10 +58,9 @@ stages:
   decision: {}
   error_analysis: {}
   nested_estimate:             # the honest headline: the whole chain re-run in 5 outer folds of whole runs
-    group: run
-    inner_splits: 3            # lighter inner protocol (the report says so): 3 grouped inner folds,
-    max_trials: 10             # 10 Optuna trials and SFFS up to 6 features inside each outer fold
-    wrapper_max_features: 6
+    group: run                 # (inner: 5 grouped folds, as the study's own 5 x 1)
+    max_trials: 10             # lighter inner protocol (the report says so): 10 Optuna trials and
+    wrapper_max_features: 6    # SFFS up to 6 features inside each outer fold
   protocol_comparison:          # the same models under the published folds and grouped-by-run folds
     honest: group_kfold
     group: run

@@ -160,18 +160,19 @@ def _interval(values: list[float], level: float, metric: str) -> Interval:
     return ci
 
 
-def _protocol_text(ctx, params, grouped: bool, group: str | None, n_inner: int, chain: tuple[str, ...]) -> str:
+def _protocol_text(ctx, params, grouped: bool, group: str | None, inner: tuple[int, int],
+                   chain: tuple[str, ...]) -> str:
     cfg = ctx.config.splits
     outer = (f"{params.outer_folds} outer folds with whole '{group}' groups out (StratifiedGroupKFold)" if grouped
              else f"{params.outer_folds} stratified outer folds (row-level: the data has no run column)")
-    inner = (f"{n_inner} x {params.inner_repeats} {'grouped ' if grouped else ''}inner folds drawn from each outer "
-             f"training part (the study's own folds: {cfg.n_splits} x {cfg.n_repeats})")
+    inner_text = (f"{inner[0]} x {inner[1]} {'grouped ' if grouped else ''}inner folds drawn from each outer "
+                  f"training part (the study's own folds: {cfg.n_splits} x {cfg.n_repeats})")
     light = []
     if "tuning" in chain and params.max_trials is not None:
         light.append(f"Optuna searches capped at {params.max_trials} trials")
     if "wrapper_selection" in chain and params.wrapper_max_features is not None:
         light.append(f"SFFS capped at {params.wrapper_max_features} features")
-    return (f"nested: {outer}; {inner}; every choosing step ({', '.join(chain)}) re-run inside each outer fold"
+    return (f"nested: {outer}; {inner_text}; every choosing step ({', '.join(chain)}) re-run inside each outer fold"
             + (f"; lighter inner protocol: {', '.join(light)}" if light else "") + ".")
 
 
@@ -226,7 +227,7 @@ def gap_table(frames: pd.DataFrame, paper: dict[str, StepPick], metrics: tuple[s
 
 
 def assemble(ctx, params, folds, *, grouped: bool, group: str | None, chain: tuple[str, ...], cached: int,
-             decision: Any, wrapper: Any, tuning: Any, baselines: Any, n_inner: int):
+             decision: Any, wrapper: Any, tuning: Any, baselines: Any, inner: tuple[int, int]):
     """The :class:`~workbench.stages.nested_estimate.NestedEstimateResult` from the outer folds' results."""
     ds = ctx.dataset
     metrics = metrics_for(ds.task)
@@ -237,12 +238,16 @@ def assemble(ctx, params, folds, *, grouped: bool, group: str | None, chain: tup
     paper = {p.step: p for p in step_picks({"wrapper_selection": wrapper, "tuning": tuning, "decision": decision}, ds)}
     steps = gap_table(pd.concat([f.steps for f in folds], ignore_index=True), paper, metrics, sign)
     notes = []
+    if inner[0] * inner[1] < 10:
+        notes.append(f"The inner decision rests on {inner[0] * inner[1]} paired results (< 10): with so little power "
+                     "'not significantly worse than the best' holds for most models, so the outer folds may choose a "
+                     "simpler model than the study does (see the choices above).")
     if cached:
         notes.append(f"{cached} of {len(folds)} outer folds were loaded from the cache (an earlier, interrupted or "
                      "identical run).")
     return NestedEstimateResult(
         metric=metrics[0], metrics=metrics, higher_is_better=higher, estimates=estimates, optimistic=optimistic,
-        steps=steps, folds=tuple(folds), protocol=_protocol_text(ctx, params, grouped, group, n_inner,
+        steps=steps, folds=tuple(folds), protocol=_protocol_text(ctx, params, grouped, group, inner,
                                                                               chain),
         grouped=grouped, group=group, chain=chain, choices=tuple(f.chosen for f in folds),
         classes=tuple(ds.classes) if ds.classes else None, cached_folds=cached,

@@ -30,6 +30,7 @@ parallel on the study's executor (each fold's own fits run serially in its worke
 from __future__ import annotations
 
 import graphlib
+import math
 import time
 from dataclasses import dataclass
 from importlib import import_module
@@ -74,7 +75,11 @@ class NestedEstimateParams(StageParams):
         Column whose groups the outer and inner folds keep whole (default: the dataset's run
         column when it has one); ``""`` for row-level stratified outer folds.
     inner_splits, inner_repeats
-        Inner folds (drawn from each outer training part); default ``min(study n_splits, 5)`` x 1.
+        Inner folds (drawn from each outer training part); default ``k = min(study n_splits, 5)`` x
+        ``min(study n_repeats, ceil(10 / k))`` repeats: at least 10 paired results where the study
+        has them, so the inner decision rule keeps the power the study's own has (with 3 paired
+        results "not significantly worse than the best" holds for nearly every model, and the
+        simplest -- ZeroR -- would be chosen).
     max_trials
         Cap on each Optuna family's ``n_trials`` inside an outer fold (None: the study's).
     wrapper_max_features
@@ -89,7 +94,7 @@ class NestedEstimateParams(StageParams):
     outer_folds: int = Field(5, ge=2, le=50)
     group: str | None = None
     inner_splits: int | None = Field(None, ge=2, le=20)
-    inner_repeats: int = Field(1, ge=1, le=10)
+    inner_repeats: int | None = Field(None, ge=1, le=100)
     max_trials: int | None = Field(20, ge=1)
     wrapper_max_features: int | None = Field(None, ge=1)
     level: float = Field(0.95, gt=0.5, lt=1.0)
@@ -142,9 +147,9 @@ def run_outer_fold(job: _OuterJob) -> OuterFoldResult:
     """
     t0 = time.perf_counter()
     ds, fold, params = job.dataset, job.fold, job.params
-    n_splits = params.inner_splits or min(job.config.splits.n_splits, 5)
+    n_splits, n_repeats = inner_protocol(job.config.splits, params)
     inner = inner_splits(job.config.splits, ds.y, fold.train, seed=job.seed + 1000 * (fold.fold + 1),
-                         groups=job.groups, task=ds.task, n_splits=n_splits, n_repeats=params.inner_repeats)
+                         groups=job.groups, task=ds.task, n_splits=n_splits, n_repeats=n_repeats)
     # One Optuna SQLite file per outer fold (the folds run in parallel; SQLite serialises writers badly);
     # a server database named by the study is shared as it is.
     config = job.config if job.config.optuna.storage else job.config.model_copy(
@@ -182,6 +187,13 @@ def run_outer_fold(job: _OuterJob) -> OuterFoldResult:
     ResultStore(job.workdir / "cache").put(job.key, result, {"stage": "nested_estimate.fold", "fold": fold.fold,
                                                             "study": job.config.name})
     return result
+
+
+def inner_protocol(splits_config: Any, params: NestedEstimateParams) -> tuple[int, int]:
+    """``(k, r)`` of the inner folds (see :class:`NestedEstimateParams`)."""
+    k = params.inner_splits or min(splits_config.n_splits, 5)
+    r = params.inner_repeats or min(splits_config.n_repeats, math.ceil(10 / k))
+    return k, r
 
 
 def _spec(name: str) -> StageSpec:
@@ -252,7 +264,7 @@ def nested_estimate(ctx, params: NestedEstimateParams, *, decision: _decision.De
     fold_results = tuple(by_fold[f.fold] for f in folds)
     return assemble(ctx, params, fold_results, grouped=grouped, group=group, chain=chain, cached=len(cached),
                     decision=decision, wrapper=wrapper_selection, tuning=tuning, baselines=baselines,
-                    n_inner=params.inner_splits or min(ctx.config.splits.n_splits, 5))
+                    inner=inner_protocol(ctx.config.splits, params))
 
 
 STAGE = nested_estimate
