@@ -32,7 +32,7 @@ stages:
     search:
       j48: {model: j48, n_trials: 100}
     inner_folds: 3
-  significance: {metric: accuracy, mcnemar: true}
+  significance: {metric: accuracy}
   decision: {}
   error_analysis: {}
   nested_estimate: {}          # the honest headline: the whole chain re-run in 5 grouped outer folds

@@ -33,11 +33,13 @@ def _say(args, text: str) -> None:
 
 def cmd_validate(args) -> int:
     from workbench.config import load_study
+    from workbench.engine.connections import check_connections
     from workbench.engine.runner import stage_order
     from workbench.stages import REGISTRY
 
     config = load_study(args.study)
     order = stage_order(config, REGISTRY, str(args.study))
+    check_connections(config, source=str(args.study))  # fail fast: Dask handshake, Optuna storage opened
     _say(args, f"{args.study}: valid study '{config.name}' with stages: {', '.join(order) or '(none)'}")
     try:
         warnings = misleading_figure_warnings(config)
@@ -126,7 +128,7 @@ def cmd_run_all(args) -> int:
     return 0
 
 
-def export_study_model(config, out: Path) -> Path | None:
+def export_study_model(config, out: Path, key_file: Path | None = None) -> Path | None:
     """Write the study's chosen model (its cached decision result) as a verified .wbm artefact.
 
     Returns None when the study has no decision stage; raises a UserError when it has one but no
@@ -153,7 +155,7 @@ def export_study_model(config, out: Path) -> Path | None:
             f"no cached decision for study '{config.name}': run `workbench run {config.source_path}` first",
             source=config.source_path,
         )
-    return export_decision(out, decision, load_dataset(config, store=store), config=config)
+    return export_decision(out, decision, load_dataset(config, store=store), config=config, key_file=key_file)
 
 
 def cmd_export(args) -> int:
@@ -162,7 +164,7 @@ def cmd_export(args) -> int:
 
     config = load_study(args.study)
     out = Path(args.out) if args.out else Path("reports") / config.name / "model.wbm"
-    path = export_study_model(config, out)
+    path = export_study_model(config, out, key_file=args.key_file)
     if path is None:
         raise ConfigError("the study has no 'decision' stage, so there is no chosen model to export",
                           source=str(args.study))
@@ -268,6 +270,8 @@ def build_parser() -> argparse.ArgumentParser:
     ex = sub.add_parser("export", help="write the study's chosen model as a verified .wbm artefact")
     ex.add_argument("study", type=Path)
     ex.add_argument("--out", help="artefact path (default: reports/<study>/model.wbm)")
+    ex.add_argument("--key-file", type=Path, help="sign the model with the key in this file (HMAC-SHA256; default: "
+                    "$WORKBENCH_MODEL_KEY or $WORKBENCH_MODEL_KEY_FILE; none: an unkeyed integrity digest)")
     ex.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
     ex.set_defaults(func=cmd_export)
 
