@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import hashlib
-import os
 from pathlib import Path
+
+from workbench.engine.atomic import write_atomic as engine_write_atomic
 
 PLOTLY_JS_NAME = "plotly.min.js"
 
@@ -48,9 +49,4 @@ def write_atomic(path: Path, data: str | bytes) -> None:
     The temporary name is unique per writer (pid and a random part), so two writers of one page
     (two processes, or two threads of one) never write into the same temporary file.
     """
-    import uuid
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}-{uuid.uuid4().hex[:8]}")
-    tmp.write_bytes(data.encode("utf-8") if isinstance(data, str) else data)
-    os.replace(tmp, path)
+    engine_write_atomic(path, data)  # also: no temp file left, and the path named, on a full disk
