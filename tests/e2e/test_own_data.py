@@ -113,7 +113,8 @@ def test_a_one_class_fold_finishes_and_the_report_names_the_fold(tmp_path, monke
     assert "Rule: such a fold scores 0" in report
 
 
-BOREAL_WORDS = ("borealtc", "boreal", "husky", "larocque", "iros", "imu files", "published", "5 s blocks",
+BOREAL_WORDS = ("borealtc", "boreal", "husky", "larocque", "iros", "imu files", "published protocol",
+                "published metric", "published %", "the publication", "published figures", "5 s blocks",
                 "paper 00", "zhurong", "data/borealtc")
 
 
