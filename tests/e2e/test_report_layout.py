@@ -62,6 +62,8 @@ def _studies():
 def test_no_section_taller_than_5000_px_and_wide_tables_scroll(study, browser, tmp_path):
     raw = yaml.safe_load(study.read_text())
     raw = reduce_borealtc(raw) if "borealtc" in study.name else reduce_study(raw)
+    if raw["data"]["source"] == "simulated_single_wheel":
+        raw["data"]["runs"] = 8  # grouped dev / CV / test parts need enough runs for 3 grouped CV folds
     config = parse_study(raw, str(study))
     run_study(config, workdir=tmp_path / "wb")
     path = render_study_report(config, out_root=tmp_path / "reports", workdir=tmp_path / "wb", strict=True)
