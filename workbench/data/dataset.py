@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from workbench.data.window_tensor import WindowTensor
+
 
 @dataclass(frozen=True)
 class Dataset:
@@ -36,6 +38,10 @@ class Dataset:
         True when the data comes from the built-in simulator; every report says so.
     notes
         What cleaning did (e.g. rows dropped with slip outside [0, 100] %), shown in the report.
+    windows
+        The raw window of every row (:class:`~workbench.data.window_tensor.WindowTensor`,
+        channels x samples on the reference grid), for models that read raw windows; None when
+        the source has no raw signals (a user's feature table).
     """
 
     frame: pd.DataFrame
@@ -52,6 +58,7 @@ class Dataset:
     class_edges: tuple[float, ...] | None = None
     notes: tuple[str, ...] = field(default=())
     extra: dict = field(default_factory=dict)
+    windows: WindowTensor | None = field(default=None, repr=False)
 
     @property
     def X(self) -> np.ndarray:  # noqa: N802 - the conventional name

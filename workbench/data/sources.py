@@ -39,7 +39,7 @@ from workbench.engine.fingerprint import hash_frame, hash_json, library_versions
 from workbench.errors import DataError
 
 #: Bump when the way a source becomes a Dataset changes (invalidates cached datasets).
-DATA_VERSION = 1
+DATA_VERSION = 2  # 2: datasets carry their raw window tensor (Dataset.windows)
 SIMULATED_SOURCE = "simulated single-wheel testbed (built-in terramechanics simulator; not real data)"
 
 
@@ -128,6 +128,7 @@ def simulated_single_wheel(data, *, seed: int) -> Dataset:
     if data.scale != 1.0:
         options["duration"] = SimOptions().duration * data.scale
     runs = simulate_runs(n_runs=data.runs, seed=sim_seed, **options)
+    from workbench.data.window_tensor import trailing_tensor
     recipe = data.features
     variance_signals = []
     names = {}
@@ -150,7 +151,12 @@ def simulated_single_wheel(data, *, seed: int) -> Dataset:
     )
     table = build_feature_table(runs, fcfg).rename(columns=names)
     n_raw = len(table)
+    slip_raw = table["slip"].to_numpy(dtype=float)
     table, n_dropped = drop_out_of_range_slip(table)
+    # The raw window behind every kept row (the recipe's raw signals over the same trailing window).
+    raw_channels = (("torque",) if "torque_abs" in recipe.features else ()) + tuple(variance_signals)
+    windows = trailing_tensor(runs, raw_channels, recipe.variance_window, rate=100.0,
+                              keep=(slip_raw >= 0) & (slip_raw <= 100))
     embedded = (table["label"].astype(str) == "embedded").to_numpy()
     three = slip_classes(table["slip"].to_numpy(), tuple(data.labels.edges), tuple(data.labels.names))
     classes = tuple(data.labels.names)
@@ -186,6 +192,7 @@ def simulated_single_wheel(data, *, seed: int) -> Dataset:
         class_edges=tuple(float(e) for e in data.labels.edges),
         notes=notes,
         extra={"n_dropped": n_dropped, "n_raw": n_raw, "sim_seed": sim_seed},
+        windows=windows,
     )
 
 
@@ -287,6 +294,7 @@ def raw_runs_dataset(data, *, study_file: str | None) -> Dataset:
     """
     from workbench.data.runs import StreamSpec, load_runs
     from workbench.data.window_features import window_feature_table
+    from workbench.data.window_tensor import tensor_from_windows
     from workbench.data.windows import RunExtent, make_windows
 
     root = resolve_path(data.path, study_file)
@@ -357,4 +365,5 @@ def raw_runs_dataset(data, *, study_file: str | None) -> Dataset:
             "grid_rate": rate,
             "published": published,
         },
+        windows=tensor_from_windows(runs, table),
     )

@@ -21,7 +21,7 @@ import numpy as np
 
 from workbench.data.splits import Splits
 from workbench.estimators.discretised import class_codes
-from workbench.evaluation.models import ModelSpec, build_model, model_label, training_rows
+from workbench.evaluation.models import ModelSpec, build_model, model_input, model_label, training_rows
 
 
 @dataclass(frozen=True)
@@ -75,6 +75,8 @@ class _Job:
     n_classes: int
     decode: np.ndarray | None = None
     """Sorted class labels when ``y_fit`` holds their integer codes (see :func:`_fit_target`)."""
+    window: tuple[int, int] | None = None
+    """``(n_channels, length)`` of the raw window ending every row of ``X`` (raw-window models)."""
 
 
 def fold_seed(study_seed: int, label: str, fold_index: int) -> int:
@@ -84,7 +86,8 @@ def fold_seed(study_seed: int, label: str, fold_index: int) -> int:
 
 
 def _run_job(job: _Job) -> tuple[np.ndarray, float, float]:
-    est = build_model(job.spec, n_features=job.X.shape[1], n_classes=job.n_classes, seed=job.seed)
+    est = build_model(job.spec, n_features=job.X.shape[1], n_classes=job.n_classes, seed=job.seed,
+                      window=job.window)
     rows = training_rows(job.spec, job.train, job.seed)
     t0 = time.perf_counter()
     est.fit(job.X[rows], job.y_fit[rows])
@@ -125,6 +128,32 @@ def _codes(values: np.ndarray, labels: tuple[str, ...]) -> np.ndarray:
 discretise_codes = class_codes
 
 
+def model_matrix(spec: ModelSpec, dataset, features: tuple[str, ...]
+                 ) -> tuple[np.ndarray, tuple[str, ...], tuple[int, int] | None]:
+    """``(X, feature columns used, window layout)`` of ``spec`` on ``dataset``.
+
+    Feature models read the ``features`` columns (float64). Raw-window models
+    (:func:`~workbench.evaluation.models.model_input`) read the dataset's window tensor flattened
+    channel-major (float32; :mod:`workbench.data.window_tensor`), after the ``features`` columns
+    for ``"features+window"`` models -- the columns used are then those features, none for a
+    pure window model.
+    """
+    kind = model_input(spec)
+    if kind == "features":
+        return dataset.frame.loc[:, list(features)].to_numpy(dtype=np.float64), tuple(features), None
+    tensor = getattr(dataset, "windows", None)
+    if tensor is None:
+        from workbench.errors import ConfigError
+
+        raise ConfigError(f"model '{model_label(spec)}' reads raw windows, and this study's data ({dataset.source}) "
+                          "has none: raw windows come with the raw_runs and simulated_single_wheel sources")
+    window = (tensor.n_channels, tensor.length)
+    if kind == "window":
+        return tensor.flat(), (), window
+    tab = dataset.frame.loc[:, list(features)].to_numpy(dtype=np.float32)
+    return np.hstack([tab, tensor.flat()]), tuple(features), window
+
+
 @dataclass(frozen=True)
 class CVRequest:
     """One model to cross-validate in a batch (:func:`cross_validate_many`)."""
@@ -150,11 +179,12 @@ def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: d
     spec = ModelSpec.coerce(spec)
     label = model_label(spec)
     feats = tuple(features) if features is not None else tuple(dataset.features)
-    if feats not in matrices:
-        # One matrix per feature set, shared by every job of a batch: pickle memoises it within a
-        # dispatched batch and loky memory-maps it when it is large.
-        matrices[feats] = dataset.frame.loc[:, list(feats)].to_numpy(dtype=np.float64)
-    X = matrices[feats]
+    key = (feats, model_input(spec))
+    if key not in matrices:
+        # One matrix per feature set (and input kind), shared by every job of a batch: pickle
+        # memoises it within a dispatched batch and loky memory-maps it when it is large.
+        matrices[key] = model_matrix(spec, dataset, feats)
+    X, feats, window = matrices[key]
     labels = tuple(dataset.classes) if dataset.classes else None
     regressor_on_classes = dataset.task == "classification" and spec.task == "regression"
     if regressor_on_classes:
@@ -177,7 +207,7 @@ def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: d
     fold_ids = tuple(range(len(splits.folds))) if folds is None else tuple(folds)
     jobs = [
         _Job(spec, X, fit_y, splits.folds[i].train, splits.folds[i].test, fold_seed(seed, label, i),
-             len(labels or ()), decode)
+             len(labels or ()), decode, window)
         for i in fold_ids
     ]
     return _Plan(spec, label, feats, labels, regressor_on_classes, y_fit, fold_ids, jobs)
@@ -264,6 +294,7 @@ _COST_RANK: dict[str, int] = {
     "gpr": 9, "svm": 8, "svm_rbf": 8, "svr": 8, "krr": 8, "mlp": 7, "mlp_regressor": 7, "bp": 7, "ga_bp": 7,
     "random_forest": 6, "random_forest_regressor": 6, "gradient_boosting": 6, "knn": 4, "knn_regressor": 4,
     "logistic": 3, "j48": 2, "decision_tree": 2, "tree_regressor": 2, "one_r": 2,
+    "minirocket": 9, "multirocket": 9, "minirocket_features": 9, "minirocket_regressor": 9,
 }
 
 
@@ -315,10 +346,10 @@ def fit_predict_holdout(spec: ModelSpec | str, dataset, train: np.ndarray, test:
     """Fit once on ``train`` rows and predict ``test`` rows; returns (fitted estimator, predictions, seconds)."""
     spec = ModelSpec.coerce(spec)
     feats = tuple(features) if features is not None else tuple(dataset.features)
-    X = dataset.frame.loc[:, list(feats)].to_numpy(dtype=np.float64)
+    X, _, window = model_matrix(spec, dataset, feats)
     regressor_on_classes = dataset.task == "classification" and spec.task == "regression"
     y_fit = dataset.y_continuous if regressor_on_classes else dataset.y
-    est = build_model(spec, n_features=X.shape[1], n_classes=len(dataset.classes or ()), seed=seed)
+    est = build_model(spec, n_features=X.shape[1], n_classes=len(dataset.classes or ()), seed=seed, window=window)
     rows = training_rows(spec, np.asarray(train), seed)
     t0 = time.perf_counter()
     est.fit(X[rows], y_fit[rows])

@@ -66,6 +66,15 @@ def _krr(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
     return _scaled(KernelRidge(kernel="rbf", alpha=0.1, gamma=1.0 / max(n_features, 1)))
 
 
+def _rocket(kind: str, task: str, n_kernels: int) -> Callable[[int, int, int], BaseEstimator]:
+    def factory(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
+        from workbench.estimators.rocket import rocket_pipeline
+
+        return rocket_pipeline(kind, task=task, n_kernels=n_kernels, random_state=seed)
+
+    return factory
+
+
 def _bp(genetic: bool, seed: int) -> BaseEstimator:
     from workbench.estimators.bp import BPRegressor, GABPRegressor
 
@@ -119,7 +128,28 @@ ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
         lambda p, k, s: _scaled(MLPRegressor(hidden_layer_sizes=(16,), early_stopping=True, max_iter=500, random_state=s)),
         "regression",
     ),
+    # raw-window models (workbench.estimators.rocket; input per MODEL_INPUTS)
+    "minirocket": (_rocket("minirocket", "classification", 10_000), "classification"),
+    "multirocket": (_rocket("multirocket", "classification", 2_500), "classification"),
+    "minirocket_features": (_rocket("minirocket", "classification", 10_000), "classification"),
+    "minirocket_regressor": (_rocket("minirocket", "regression", 10_000), "regression"),
 }
+
+#: What a zoo model reads, when not the study's feature columns: ``"window"`` (the raw window
+#: tensor, flattened: :mod:`workbench.data.window_tensor`) or ``"features+window"`` (the feature
+#: columns followed by the flattened window).
+MODEL_INPUTS: dict[str, str] = {
+    "minirocket": "window",
+    "multirocket": "window",
+    "minirocket_features": "features+window",
+    "minirocket_regressor": "window",
+}
+
+
+def model_input(spec: ModelSpec | str) -> str:
+    """``"features"``, ``"window"`` or ``"features+window"`` (see :data:`MODEL_INPUTS`)."""
+    name = spec if isinstance(spec, str) else spec.name
+    return MODEL_INPUTS.get(name, "features")
 
 
 class ModelSpec(BaseModel):
@@ -198,6 +228,15 @@ def training_rows(spec: ModelSpec, train: np.ndarray, seed: int) -> np.ndarray:
 def _set_final(est: BaseEstimator, params: dict[str, Any]) -> BaseEstimator:
     target = est.steps[-1][1] if isinstance(est, Pipeline) else est
     valid = target.get_params(deep=False)
+    nested = {k: v for k, v in params.items() if isinstance(est, Pipeline) and "__" in k}
+    if nested:  # ``step__param`` reaches an inner step of a pipeline (e.g. rocket__n_kernels)
+        known = est.get_params(deep=True)
+        for key in nested:
+            if key not in known:
+                raise ConfigError(f"model parameter {key!r} is not a parameter of this pipeline"
+                                  + did_you_mean(key, [k for k in known if "__" in k]))
+        est.set_params(**nested)
+        params = {k: v for k, v in params.items() if k not in nested}
     for key in params:
         if key not in valid:
 
@@ -209,9 +248,21 @@ def _set_final(est: BaseEstimator, params: dict[str, Any]) -> BaseEstimator:
     return est
 
 
-def build_model(spec: ModelSpec | str, *, n_features: int, n_classes: int = 0, seed: int = 0) -> BaseEstimator:
-    """A fresh, unfitted estimator for ``spec`` (seeded)."""
+def build_model(spec: ModelSpec | str, *, n_features: int, n_classes: int = 0, seed: int = 0,
+                window: tuple[int, int] | None = None) -> BaseEstimator:
+    """A fresh, unfitted estimator for ``spec`` (seeded).
+
+    ``window`` is ``(n_channels, length)`` of the raw window a raw-window model reads
+    (:data:`MODEL_INPUTS`); such a model cannot be built without it.
+    """
     spec = ModelSpec.coerce(spec)
     factory, _ = ZOO[spec.name]
     est = factory(n_features, n_classes, seed)
+    if model_input(spec) != "features":
+        from workbench.estimators.rocket import configure_window
+
+        if window is None:
+            raise ConfigError(f"model {spec.name!r} reads raw windows, and this data has none (raw windows come with "
+                              "the raw_runs and simulated_single_wheel sources)")
+        configure_window(est, *window)
     return clone(_set_final(est, dict(spec.params)))
