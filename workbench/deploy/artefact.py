@@ -73,6 +73,12 @@ MAX_MANIFEST_BYTES = 16 * 1024**2
 #: Module prefixes whose *classes* a workbench artefact may contain (skops trusts its own
 #: defaults -- builtins containers, numpy arrays -- without asking).
 ALLOWED_MODULE_PREFIXES: tuple[str, ...] = ("sklearn.", "numpy.", "workbench.estimators.")
+#: Exact classes from other libraries a payload may contain: the fitted Rocket transforms of
+#: :class:`workbench.estimators.rocket.RocketTransform` (their state is numpy arrays and ints).
+ALLOWED_TYPES: frozenset[str] = frozenset({
+    "aeon.transformations.collection.convolution_based._minirocket.MiniRocket",
+    "aeon.transformations.collection.convolution_based._multirocket.MultiRocket",
+})
 
 
 # --------------------------------------------------------------------------- recipe and schema
@@ -188,11 +194,14 @@ def _sha256(data: bytes) -> str:
 def is_allowed_type(name: str) -> bool:
     """Whether ``name`` (``module.Qualname`` as skops reports it) may be trusted on load.
 
-    Allowed: *classes* defined under :data:`ALLOWED_MODULE_PREFIXES`. The name must resolve, by
+    Allowed: the exact names of :data:`ALLOWED_TYPES`, and *classes* defined under
+    :data:`ALLOWED_MODULE_PREFIXES`. The name must resolve, by
     importing its module (only modules under those prefixes are ever imported), to a class whose
     ``__module__`` is also under them -- so a re-exported foreign callable (``numpy.some_alias`` of
     a builtin function) or a function is refused.
     """
+    if name in ALLOWED_TYPES:
+        return True
     if not name.startswith(ALLOWED_MODULE_PREFIXES):
         return False
     module, _, qual = name.rpartition(".")
@@ -486,13 +495,20 @@ def export_decision(path: str | Path, decision: Any, dataset: Any, *, config: An
     """
     recipe = None
     data = getattr(config, "data", None)
-    if data is not None and getattr(data, "source", None) == "simulated_single_wheel":
+    features = tuple(decision.features)
+    from workbench.evaluation.models import model_input
+
+    if model_input(decision.spec) != "features" and getattr(dataset, "windows", None) is not None:
+        # A raw-window model reads [features | window]: its window columns are named <channel>@<k>
+        # (workbench.deploy.window_stream reads the layout back); it has no variance recipe.
+        features = features + dataset.windows.names()
+    elif data is not None and getattr(data, "source", None) == "simulated_single_wheel":
         recipe = recipe_from_feature_recipe(data.features)
     metrics = {"cv": dict(getattr(decision, "cv_summary", {}) or {}),
                "test": dict(decision.test_metrics) if getattr(decision, "test_metrics", None) else None,
                "metric": getattr(decision, "metric", None), "chosen": getattr(decision, "chosen", None)}
     return export_model(
-        path, estimator=decision.estimator, features=tuple(decision.features),
+        path, estimator=decision.estimator, features=features,
         classes=tuple(dataset.classes) if dataset.classes else None,
         class_edges=tuple(dataset.class_edges) if dataset.class_edges else None,
         recipe=recipe, task=dataset.task, metrics=metrics, data_fingerprint=dataset.fingerprint,

@@ -59,24 +59,38 @@ def _read_feature_table(model, path: str, *, strict: bool) -> pd.DataFrame:
     return frame
 
 
+def _raw_columns(model) -> tuple[str, ...] | None:
+    """Raw columns a model reads: its recipe's, or a raw-window model's channels (None: neither)."""
+    from workbench.deploy.window_stream import window_layout
+
+    layout = window_layout(model.features)
+    if layout is not None and not layout[2]:
+        return layout[0]
+    return model.recipe.raw_columns() if model.recipe is not None else None
+
+
 def _read_raw_run(model, path: str) -> pd.DataFrame:
     from workbench.data.io import SUPPORTED_SUFFIXES, _read_any, read_raw_table
 
-    recipe = model.recipe
+    raw_cols = _raw_columns(model)
+    if raw_cols is None:
+        raise DataError("the model has no feature recipe and does not read raw windows; it predicts feature tables "
+                        "only", source=path)
     _, raw = _read_any(path, {k: v for k, v in SUPPORTED_SUFFIXES.items() if v != "arff"})
     columns = [str(c) for c in raw.frame.columns]
-    missing = [c for c in recipe.raw_columns() if c not in columns]
+    missing = [c for c in raw_cols if c not in columns]
     if missing:
-        raise DataError(f"raw run is missing column(s) {', '.join(map(repr, missing))}; the model's recipe reads "
-                        f"{list(recipe.raw_columns())}", source=path)
-    wanted = list(recipe.raw_columns()) + [c for c in ("run", "t", "slip") if c in columns]
+        raise DataError(f"raw run is missing column(s) {', '.join(map(repr, missing))}; the model reads "
+                        f"{list(raw_cols)}", source=path)
+    wanted = list(raw_cols) + [c for c in ("run", "t", "slip") if c in columns]
     return read_raw_table(path, columns=wanted)
 
 
 def _input_kind(model, path: str, args) -> str:
     if getattr(args, "raw", False):
         return "raw"
-    if getattr(args, "table", False) or model.recipe is None:
+    raw_cols = _raw_columns(model)
+    if getattr(args, "table", False) or raw_cols is None:
         return "table"
     from workbench.data.io import SUPPORTED_SUFFIXES, _read_any
 
@@ -84,10 +98,10 @@ def _input_kind(model, path: str, args) -> str:
     columns = set(map(str, raw.frame.columns))
     if set(model.features) <= columns:
         return "table"
-    if set(model.recipe.raw_columns()) <= columns:
+    if set(raw_cols) <= columns:
         return "raw"
     missing_f = sorted(set(model.features) - columns)
-    missing_r = sorted(set(model.recipe.raw_columns()) - columns)
+    missing_r = sorted(set(raw_cols) - columns)
     raise DataError(f"is neither a feature table (missing feature column(s) {missing_f}) nor a raw run (missing raw "
                     f"column(s) {missing_r}); columns are {sorted(columns)}", source=path)
 
@@ -99,7 +113,16 @@ def cmd_predict(args) -> int:
     model = load_model(args.model)
     kind = _input_kind(model, str(args.input), args)
     t0 = time.perf_counter()
-    if kind == "raw":
+    if kind == "raw" and model.recipe is None:  # a raw-window model: one row per full trailing window
+        from workbench.deploy.window_stream import window_feature_frame
+
+        runs = _read_raw_run(model, str(args.input))
+        table, last = window_feature_frame(model, runs)
+        out = model.predict_table(table, source=str(args.input))
+        for c in ("t", "run"):
+            if c in runs:
+                out.insert(0, c, runs[c].to_numpy()[last])
+    elif kind == "raw":
         out = model.predict_raw(_read_raw_run(model, str(args.input)), source=str(args.input))
     else:
         frame = _read_feature_table(model, str(args.input), strict=getattr(args, "strict_columns", False))
@@ -118,9 +141,10 @@ def replay(model, runs: pd.DataFrame) -> pd.DataFrame:
     Columns: ``run``/``t`` when logged, ``index`` (sample within its run), the outputs of the
     model's schema, and ``latency_us`` (update + prediction of that sample).
     """
+    from workbench.deploy.window_stream import OnlineWindowEstimator
     from workbench.online import OnlineSlipEstimator
 
-    est = OnlineSlipEstimator(model)
+    est = OnlineSlipEstimator(model) if model.recipe is not None else OnlineWindowEstimator(model)
     cols = list(est.columns)
     values = runs[cols].to_numpy(dtype=float)
     run_ids = runs["run"].to_numpy() if "run" in runs else np.zeros(len(runs), dtype=int)
@@ -168,7 +192,8 @@ def cmd_stream(args) -> int:
               f"{np.median(lat):.1f} us, p99 {np.percentile(lat, 99):.1f} us"
               + (f"; wrote {args.output}" if args.output else ""))
     else:
-        _note(args, f"{args.model}: no estimates: no run has the {model.recipe.n_window} samples of one window")
+        n_window = model.recipe.n_window if model.recipe is not None else len(model.features) // len(_raw_columns(model))
+        _note(args, f"{args.model}: no estimates: no run has the {n_window} samples of one window")
     return 0
 
 
