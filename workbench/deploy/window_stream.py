@@ -12,6 +12,13 @@ window ending at the newest sample: O(channels x W) copying plus the model's own
 one window (O(kernels x W) for MiniRocket) per sample -- O(window), independent of the run's
 length. Only pure window models stream; a model that also reads window *features* predicts
 feature tables.
+
+The per-sample path (:func:`compile_window_predictor`) applies the fitted steps of the zoo's
+pipeline (``ChannelScaler -> RocketTransform -> StandardScaler -> ridge``) to the one window
+directly -- the scalers and the ridge head as NumPy arithmetic, the kernels through the fitted
+aeon transform's ``_transform`` (its batch ``transform`` re-validates the collection on every
+call, a millisecond per sample) -- and equals the pipeline's ``predict`` (tested); any other
+estimator goes through :meth:`DeployedModel.predict_array`.
 """
 
 from __future__ import annotations
@@ -22,6 +29,58 @@ from typing import Any
 import numpy as np
 
 from workbench.errors import ArtefactError, DataError
+
+
+def compile_window_predictor(model):
+    """A function of one window ``(n_channels, length)`` to ``(class, value)`` equal to the model's predict."""
+    from sklearn.linear_model import RidgeClassifierCV, RidgeCV
+    from sklearn.pipeline import Pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    from workbench.estimators.rocket import ChannelScaler, RocketTransform
+
+    est = model.estimator
+    classes = list(model.classes) if model.classes is not None else None
+    edges = np.asarray(model.class_edges, float) if model.class_edges is not None else None
+
+    def generic(window: np.ndarray):
+        out = model.predict_array(window.reshape(1, -1))
+        return (out["class"][0] if "class" in out else None), (float(out["value"][0]) if "value" in out else None)
+
+    steps = [s for _, s in est.steps] if isinstance(est, Pipeline) else []
+    if (len(steps) != 4 or not isinstance(steps[0], ChannelScaler) or not isinstance(steps[1], RocketTransform)
+            or not isinstance(steps[2], StandardScaler) or not isinstance(steps[3], RidgeClassifierCV | RidgeCV)
+            or steps[0].n_tabular_ or steps[1].n_tabular_):
+        return generic
+    chan, rocket, std, head = steps
+    m = chan.mean_.astype(np.float32)[:, None]
+    s = chan.scale_.astype(np.float32)[:, None]
+    transform = rocket.transformer_._transform
+    mu = std.mean_ if std.with_mean else 0.0
+    sd = std.scale_ if std.with_std and std.scale_ is not None else 1.0
+    coef, intercept = np.asarray(head.coef_, np.float64), np.asarray(head.intercept_, np.float64)
+    buf = np.empty((1, chan.n_channels, chan.length), np.float32)
+    if isinstance(head, RidgeClassifierCV):
+        labels = [str(c) for c in head.classes_]
+
+        def classify(window: np.ndarray):
+            np.subtract(window, m, out=buf[0], casting="unsafe")
+            buf[0] /= s
+            z = (np.asarray(transform(buf), np.float64)[0] - mu) / sd
+            d = coef @ z + intercept
+            return labels[int(d[0] > 0) if len(labels) == 2 else int(np.argmax(d))], None
+
+        return classify
+
+    def regress(window: np.ndarray):
+        np.subtract(window, m, out=buf[0], casting="unsafe")
+        buf[0] /= s
+        z = (np.asarray(transform(buf), np.float64)[0] - mu) / sd
+        value = float(np.ravel(coef @ z + intercept)[0])
+        cls = classes[int(np.searchsorted(edges, value, side="right"))] if classes and edges is not None else None
+        return cls, value
+
+    return regress
 
 
 def window_layout(features: Sequence[str]) -> tuple[tuple[str, ...], int, int] | None:
@@ -78,8 +137,7 @@ class OnlineWindowEstimator:
         self.columns: tuple[str, ...] = channels
         self.n_window = length
         self._buf = np.zeros((len(channels), 2 * length), np.float64)
-        self._x = np.empty((1, len(channels) * length), np.float64)
-        self._proba_classes = model.proba_classes if model.has_proba else None
+        self._predict = compile_window_predictor(model)
         self._run: Any = None
         self.index = 0
 
@@ -117,19 +175,10 @@ class OnlineWindowEstimator:
         if i + 1 < W:
             return None
         start = (i + 1) % W  # oldest sample of the window
-        x = self._x
-        x.reshape(len(self.columns), W)[:] = self._buf[:, start:start + W]
-        out = self.model.predict_array(x)
-        proba = out.get("proba")
+        cls, value = self._predict(self._buf[:, start:start + W])
         t = sample.get("t") if isinstance(sample, Mapping) else None
-        return Estimate(
-            index=i, features=values, slip_class=out["class"][0] if "class" in out else None,
-            slip=float(out["value"][0]) if "value" in out else None,
-            slip_std=float(out["std"][0]) if "std" in out else None,
-            proba=dict(zip(self._proba_classes, map(float, proba[0]), strict=True)) if proba is not None
-            and self._proba_classes else None,
-            t=float(t) if t is not None else None,
-        )
+        return Estimate(index=i, features=values, slip_class=cls, slip=value, slip_std=None, proba=None,
+                        t=float(t) if t is not None else None)
 
 
 def window_feature_frame(model, runs) -> Any:
