@@ -1,11 +1,13 @@
 """The model zoo: short names for the estimators the studies compare, with paper-faithful defaults.
 
 A study names a model by a string (``j48``) or a mapping
-``{name: j48, label: "J48 leaf 3", params: {min_samples_leaf: 3}}``; ``params`` go to the final
+``{name: j48, label: "entropy tree leaf 3", params: {min_samples_leaf: 3}}``; ``params`` go to the final
 estimator through ``set_params``. Defaults follow Weka where paper 001 used Weka:
 
-- ``j48``: C4.5-like tree: entropy criterion, at least 2 instances per leaf (Weka's -M 2).
-  scikit-learn's CART has no C4.5 pruning, so it is an approximation of J48, not J48.
+- ``j48``: an **entropy tree (J48 stand-in)**: scikit-learn's CART with the entropy criterion and
+  at least 2 instances per leaf (Weka's -M 2). It is *not* Weka's J48: no gain ratio, no C4.5
+  error-based pruning (confidence 0.25), no subtree raising, binary splits only. The zoo key stays
+  ``j48`` so study files keep working; reports say what it is (:data:`STAND_INS`).
 - ``svm`` (SMO-like): Weka's SMO default is a linear (degree-1 polynomial) kernel, C = 1, on
   attributes normalised to [0, 1], pairwise multi-class: SVC(kernel="linear") after MinMaxScaler.
 - ``mlp``: one hidden layer of (n_features + n_classes) / 2 sigmoid units on standardised inputs
@@ -152,6 +154,19 @@ def model_input(spec: ModelSpec | str) -> str:
     return MODEL_INPUTS.get(name, "features")
 
 
+#: Zoo names that stand in for a Weka learner they do not reproduce: what reports call them.
+STAND_INS: dict[str, str] = {
+    "j48": "entropy tree (J48 stand-in): scikit-learn CART, entropy criterion, >= 2 rows per leaf; "
+           "not Weka's J48 (no gain ratio, no C4.5 pruning or subtree raising)",
+}
+
+
+def stand_in_note(specs) -> str:
+    """One sentence naming the stand-ins among ``specs`` (empty when there are none)."""
+    names = sorted({ModelSpec.coerce(s).name for s in specs} & set(STAND_INS))
+    return " ".join(f"'{n}' is an {STAND_INS[n]}." for n in names)
+
+
 class ModelSpec(BaseModel):
     """One model of a study: a zoo name, an optional display label, and parameter overrides."""
 
@@ -249,9 +264,12 @@ def _set_final(est: BaseEstimator, params: dict[str, Any]) -> BaseEstimator:
 
 
 def build_model(spec: ModelSpec | str, *, n_features: int, n_classes: int = 0, seed: int = 0,
-                window: tuple[int, int] | None = None) -> BaseEstimator:
+                classes: tuple[str, ...] | None = None, window: tuple[int, int] | None = None) -> BaseEstimator:
     """A fresh, unfitted estimator for ``spec`` (seeded).
 
+    ``classes`` is the study's declared class order (``Dataset.classes``); estimators with a
+    ``class_order`` parameter (ZeroR, OneR) get it unless the spec sets it, so their ties go to
+    the first class in declared order as in Weka, not to the alphabetically first label.
     ``window`` is ``(n_channels, length)`` of the raw window a raw-window model reads
     (:data:`MODEL_INPUTS`); such a model cannot be built without it.
     """
@@ -265,4 +283,8 @@ def build_model(spec: ModelSpec | str, *, n_features: int, n_classes: int = 0, s
             raise ConfigError(f"model {spec.name!r} reads raw windows, and this data has none (raw windows come with "
                               "the raw_runs and simulated_single_wheel sources)")
         configure_window(est, *window)
-    return clone(_set_final(est, dict(spec.params)))
+    params = dict(spec.params)
+    target = est.steps[-1][1] if isinstance(est, Pipeline) else est
+    if classes and "class_order" not in params and "class_order" in target.get_params(deep=False):
+        params["class_order"] = tuple(classes)
+    return clone(_set_final(est, params))
