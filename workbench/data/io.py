@@ -271,6 +271,9 @@ def _read_csv(p: Path, source: str, *, text_columns: Sequence[str] = ()) -> _Raw
             frame = pd.read_csv(
                 io.BytesIO(body), header=0, index_col=False, skip_blank_lines=False, engine="c",
                 low_memory=False, dtype=dtype or None,
+                # Exact decimal -> float64 on every pandas version (pandas < 3.1's default fast
+                # parser can be 1 ulp off, so a CSV would not equal its Parquet copy).
+                float_precision="round_trip",
             )
         except pd.errors.ParserError as exc:
             error = _first_ragged(text, len(header), source)
