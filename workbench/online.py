@@ -140,6 +140,9 @@ class OnlineSlipEstimator:
 
         recipe = model.recipe
         if recipe is None:
+            if any("@" in f for f in model.features):
+                raise ArtefactError("the model reads raw windows (<channel>@<k> columns): stream it with "
+                                    "workbench.deploy.window_stream.OnlineWindowEstimator", source=model.source)
             raise ArtefactError("the model has no feature recipe (it was trained on a feature table), so raw samples "
                                 "cannot be turned into its features", source=model.source)
         self.model = model

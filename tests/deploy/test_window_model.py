@@ -96,3 +96,10 @@ def test_stream_rejects_a_short_sample(artefact):
     assert est.columns == CHANNELS and est.n_window == W
     with pytest.raises(DataError, match="expected 4"):
         est.update([1.0, 2.0])
+
+
+def test_the_feature_estimator_points_a_window_model_to_the_window_estimator(artefact):
+    from workbench.online import OnlineSlipEstimator
+
+    with pytest.raises(ArtefactError, match="OnlineWindowEstimator"):
+        OnlineSlipEstimator(load_model(artefact))
