@@ -159,6 +159,7 @@ def _sawtooth_runs(rng, n_runs=3, seconds=12.0, fs=100.0):
     return runs
 
 
+@pytest.mark.slow
 def test_rocket_separates_shape_only_classes_that_window_statistics_cannot():
     from sklearn.ensemble import HistGradientBoostingClassifier
     from sklearn.model_selection import GroupKFold, cross_val_predict

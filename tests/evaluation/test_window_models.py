@@ -22,6 +22,7 @@ def study():
     return ds, splits
 
 
+@pytest.mark.slow
 def test_rocket_classifier_and_regressor_meet_the_feature_models_on_the_same_folds(study):
     ds, splits = study
     small = {"rocket__n_kernels": 168}
