@@ -15,18 +15,17 @@ this module only turns its errors into messages a user can act on.
 
 from __future__ import annotations
 
-import difflib
 import re
-import types
-import typing
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from workbench.config_errors import _closest, _describe_input, did_you_mean, format_validation_error  # noqa: F401 - re-exported
+from workbench.config_values import Seed, check_dask_address, check_n_jobs, check_optuna_url
 from workbench.errors import ConfigError
+from workbench.study_yaml import read_study_yaml
 
 STUDY_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,79}$")
 
@@ -72,7 +71,7 @@ class SimulatedSingleWheel(Strict):
 
     source: Literal["simulated_single_wheel"]
     runs: int = Field(10, ge=1, le=10_000)
-    seed: int | None = None
+    seed: Seed | None = None
     """Simulator seed; defaults to the study seed."""
     scale: float = Field(1.0, gt=0, le=1000)
     """Multiply the run length (large-data mode)."""
@@ -96,6 +95,14 @@ class TableSource(Strict):
     drop_out_of_range: bool = False
     """With ``labels``: drop rows whose slip is outside [0, 100] % (paper 001's cleaning, counted in the
     report) instead of refusing the table."""
+
+    @field_validator("features")
+    @classmethod
+    def _some_features(cls, v: tuple[str, ...] | None) -> tuple[str, ...] | None:
+        if v is not None and not v:
+            raise ValueError("features is an empty list; list the feature columns, or leave the key out "
+                             "(or null) to use every numeric column")
+        return v
 
 
 class RawStream(Strict):
@@ -212,7 +219,7 @@ class SimulatedRover(Strict):
 
     source: Literal["simulated_rover"]
     drives: int = Field(12, ge=2, le=10_000)
-    seed: int | None = None
+    seed: Seed | None = None
     """Simulator seed; defaults to the study seed."""
     distance_range: tuple[float, float] = (1.5, 4.0)
     """Planned drive length, m (uniform)."""
@@ -253,6 +260,18 @@ class SplitConfig(Strict):
     group: str = "run"
     """Column naming the groups for group-aware protocols (``block_kfold``: the block column)."""
     stratify: bool = True
+    grouped: bool | None = None
+    """``dev_cv_test``: put whole groups (runs) of ``group`` into dev, CV and test, and make the CV folds
+    grouped too; ``repeated_holdout``: hold out whole groups in every repetition. Default (None): true
+    when the study file names ``group`` explicitly with one of these protocols."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _grouped_default(cls, data: Any) -> Any:
+        if isinstance(data, Mapping) and data.get("grouped") is None:
+            data = {**data, "grouped": data.get("protocol") in ("dev_cv_test", "repeated_holdout")
+                    and data.get("group") is not None}
+        return data
 
     @field_validator("fractions")
     @classmethod
@@ -278,10 +297,25 @@ class ExecutorConfig(Strict):
             raise ValueError("executor.address is required when backend is dask ('local' or 'tcp://host:port')")
         return self
 
+    @field_validator("n_jobs", mode="before")
+    @classmethod
+    def _n_jobs(cls, v: int) -> int:
+        return check_n_jobs(v)
+
+    @field_validator("address")
+    @classmethod
+    def _address(cls, v: str | None) -> str | None:
+        return None if v is None else check_dask_address(v)
+
 
 class OptunaConfig(Strict):
     storage: str | None = None
     """SQLAlchemy URL; default: a SQLite file under ``.workbench/optuna/``."""
+
+    @field_validator("storage")
+    @classmethod
+    def _url(cls, v: str | None) -> str | None:
+        return None if v is None else check_optuna_url(v)
 
 
 class ReportConfig(Strict):
@@ -298,7 +332,7 @@ class StudyConfig(Strict):
 
     name: str
     description: str = ""
-    seed: int = 0
+    seed: Seed = 0
     data: DataSource
     splits: SplitConfig = SplitConfig()
     executor: ExecutorConfig = ExecutorConfig()
@@ -310,7 +344,7 @@ class StudyConfig(Strict):
     @field_validator("name")
     @classmethod
     def _safe_name(cls, v: str) -> str:
-        if not STUDY_NAME_RE.match(v):
+        if not STUDY_NAME_RE.fullmatch(v):
             raise ValueError(
                 "name must be 1-80 characters of letters, digits, '_', '-' or '.', starting with a letter "
                 f"or digit (it names the report folder), got {v!r}"
@@ -325,117 +359,9 @@ class StudyConfig(Strict):
 # --------------------------------------------------------------------------- loading and errors
 
 
-def _closest(word: str, options: list[str]) -> str | None:
-    found = difflib.get_close_matches(word, options, n=1, cutoff=0.5)
-    return found[0] if found else None
-
-
-def did_you_mean(word: str, options) -> str:
-    """``"; did you mean 'x'?"`` for the closest of ``options`` (difflib's default cutoff), or ``""``.
-
-    The one suffix every "unknown name" message of the workbench uses.
-    """
-    found = difflib.get_close_matches(str(word), [str(o) for o in options], n=1)
-    return f"; did you mean {found[0]!r}?" if found else ""
-
-
-def _unwrap(annotation: Any) -> list[Any]:
-    """The model classes an annotation can hold (through Optional, unions, Annotated, containers)."""
-    origin = typing.get_origin(annotation)
-    if origin is Annotated:
-        return _unwrap(typing.get_args(annotation)[0])
-    if origin in (typing.Union, types.UnionType):
-        out: list[Any] = []
-        for arg in typing.get_args(annotation):
-            out.extend(_unwrap(arg))
-        return out
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return [annotation]
-    return []
-
-
-def _model_at(root: type[BaseModel], loc: tuple[Any, ...], raw: Any) -> type[BaseModel] | None:
-    """The model class that owns the last key of ``loc`` (to list its valid keys)."""
-    model: type[BaseModel] | None = root
-    node = raw
-    for part in loc[:-1]:
-        if model is None or not isinstance(part, str) or part not in model.model_fields:
-            return None
-        candidates = _unwrap(model.model_fields[part].annotation)
-        node = node.get(part) if isinstance(node, Mapping) else None
-        if len(candidates) > 1 and isinstance(node, Mapping):  # discriminated union: pick by tag
-            tag = node.get("source")
-            candidates = [
-                c for c in candidates if typing.get_args(c.model_fields.get("source").annotation) == (tag,)
-            ] or candidates[:1]
-        model = candidates[0] if candidates else None
-    return model
-
-
-def _describe_input(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def format_validation_error(
-    exc: ValidationError, root: type[BaseModel], raw: Any, source: str, prefix: tuple[str, ...] = ()
-) -> ConfigError:
-    """Turn a pydantic error into one ConfigError naming file, key path, expectation, closest key."""
-    err = exc.errors(include_url=False)[0]
-    # Drop discriminator tags pydantic inserts into the location (e.g. 'table' in data.table.path).
-    loc = tuple(
-        p
-        for p in err["loc"]
-        if not (isinstance(p, str) and (p in SOURCES or p == "function-after"))
-    )
-    path = ".".join(str(p) for p in prefix + loc) or "(top level)"
-    kind = err["type"]
-    if kind == "extra_forbidden":
-        owner = _model_at(root, loc, raw)
-        valid = sorted(owner.model_fields) if owner else []
-        valid = [v for v in valid if v != "source_path"]
-        hint = _closest(str(loc[-1]), valid)
-        msg = f"unknown key '{path}'"
-        if hint:
-            msg += f"; did you mean '{'.'.join(str(p) for p in prefix + loc[:-1] + (hint,))}'?"
-        if valid:
-            msg += f" Valid keys here: {', '.join(valid)}."
-    elif kind == "missing":
-        msg = f"missing required key '{path}'"
-    elif kind in ("union_tag_invalid", "union_tag_not_found"):
-        got = err.get("input", {}).get("source") if isinstance(err.get("input"), Mapping) else err.get("input")
-        msg = f"key '{path}.source' must be one of {', '.join(repr(x) for x in SOURCES)} (got {_describe_input(got)})"
-    elif kind == "value_error":
-        msg = f"key '{path}': {str(err['msg']).removeprefix('Value error, ')}"
-    else:
-        msg = f"key '{path}': expected {err['msg'].lower().removeprefix('input should be ')}, got {_describe_input(err.get('input'))}"
-    return ConfigError(msg, source=source)
-
-
 def _read_yaml(path: Path) -> Any:
-    if not path.exists():
-        raise ConfigError("study file not found", source=str(path))
-    if path.is_dir():
-        raise ConfigError("expected a study file (YAML), got a directory", source=str(path))
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"not UTF-8 text (byte {exc.start})", source=str(path)) from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"invalid YAML: {problem}", source=str(path), location=where) from None
-    if raw is None:
-        raise ConfigError("study file is empty; expected a mapping with at least 'name' and 'data'", source=str(path))
-    if not isinstance(raw, dict):
-        raise ConfigError(
-            f"expected a mapping of keys (name, data, stages, ...) at the top level, got {type(raw).__name__}",
-            source=str(path),
-        )
-    return raw
+    """The study file's top-level mapping (bounded, strict YAML: :mod:`workbench.study_yaml`)."""
+    return read_study_yaml(path)
 
 
 def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None) -> StudyConfig:
@@ -458,7 +384,7 @@ def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None
     try:
         study = StudyConfig.model_validate({**raw, "source_path": source})
     except ValidationError as exc:
-        raise format_validation_error(exc, StudyConfig, raw, source) from None
+        raise format_validation_error(exc, StudyConfig, raw, source, sources=SOURCES) from None
     stages_raw = raw.get("stages") or {}
     if not isinstance(stages_raw, Mapping):
         raise ConfigError(
@@ -484,7 +410,8 @@ def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None
         try:
             validated[name] = spec.Params.model_validate(params)
         except ValidationError as exc:
-            raise format_validation_error(exc, spec.Params, params, source, prefix=("stages", str(name))) from None
+            raise format_validation_error(exc, spec.Params, params, source, prefix=("stages", str(name)),
+                                          sources=SOURCES) from None
     return study.model_copy(update={"stages": validated})
 
 

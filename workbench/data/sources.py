@@ -88,7 +88,11 @@ def resolve_path(path: str, study_file: str | None) -> Path:
     expanded = Path(os.path.expandvars(os.path.expanduser(expand_defaults(path))))
     if expanded.is_absolute() or study_file is None:
         return expanded
-    return (Path(study_file).resolve().parent / expanded).resolve()
+    joined = Path(study_file).resolve().parent / expanded
+    try:
+        return joined.resolve()
+    except (RuntimeError, OSError):  # a symlink loop: the reader reports it (ELOOP), naming the path
+        return Path(os.path.abspath(joined))
 
 
 def load_dataset(config, store=None) -> Dataset:
@@ -363,6 +367,7 @@ def raw_runs_dataset(data, *, study_file: str | None) -> Dataset:
             "window_samples": table.length,
             "block_samples": table.block,
             "grid_rate": rate,
+            "stream_rates": {s.name: float(min(r.rates[s.name] for r in runs)) for s in streams},
             "published": published,
         },
         windows=tensor_from_windows(runs, table),
