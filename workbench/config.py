@@ -20,8 +20,10 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import pydantic
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from workbench.config_bags import BagStream, LabelTopic
 from workbench.config_errors import _closest, _describe_input, did_you_mean, format_validation_error  # noqa: F401 - re-exported
 from workbench.config_values import Seed, check_dask_address, check_n_jobs, check_optuna_url
 from workbench.errors import ConfigError
@@ -130,6 +132,20 @@ class RawStream(Strict):
         return v
 
 
+def _stream_kind(value: Any) -> str:
+    if isinstance(value, Mapping):
+        return "bag_stream" if "topic" in value else "file_stream"
+    return "bag_stream" if isinstance(value, BagStream) else "file_stream"
+
+
+#: Discriminator tags of a raw-runs stream (dropped from error locations).
+STREAM_KINDS = ("bag_stream", "file_stream")
+AnyStream = Annotated[
+    Annotated[RawStream, pydantic.Tag("file_stream")] | Annotated[BagStream, pydantic.Tag("bag_stream")],
+    pydantic.Discriminator(_stream_kind),
+]
+
+
 AlignMethod = Literal["nearest", "linear", "cubic"]
 
 
@@ -173,9 +189,14 @@ class RawRunsSource(Strict):
     source: Literal["raw_runs"]
     path: str
     """Root folder; ``${VAR:-default}`` is expanded (the default applies when VAR is unset or empty)."""
-    streams: dict[str, RawStream]
-    label_from: Literal["folder"] = "folder"
-    """Where the class label comes from: the name of the run's folder under ``path``."""
+    streams: dict[str, AnyStream]
+    """File streams (``pattern``/``columns``/``time``) or, when every run is a ROS bag, bag streams
+    (``topic``/``type``/``fields``/``time``; see :class:`BagStream`)."""
+    label_from: Literal["folder", "topic"] = "folder"
+    """Where the class label comes from: the name of the run's folder under ``path``, or (bags only)
+    the topic named by ``label_topic``."""
+    label_topic: LabelTopic | None = None
+    """With ``label_from: topic``: the topic and field holding each bag's class label."""
     classes: tuple[str, ...] | None = None
     """Folders (classes) to use, in this order; default every folder, sorted."""
     align: AlignConfig
@@ -196,6 +217,15 @@ class RawRunsSource(Strict):
         if not self.streams:
             raise ValueError("streams: expected at least one stream")
         names = list(self.streams)
+        kinds = {name: isinstance(st, BagStream) for name, st in self.streams.items()}
+        if len(set(kinds.values())) > 1:
+            raise ValueError("streams: mixes bag topics (topic/type/fields) and file streams (pattern/columns); "
+                             "a run is either one ROS bag or a set of files")
+        is_bag = any(kinds.values())
+        if self.label_from == "topic" and (not is_bag or self.label_topic is None):
+            raise ValueError("label_from: topic needs bag streams and label_topic: {topic: /TOPIC, field: data}")
+        if self.label_topic is not None and self.label_from != "topic":
+            raise ValueError("label_topic is only read with label_from: topic")
         for key, value in [("align.reference", self.align.reference), *((f"align.per_stream.{k}", k) for k in self.align.per_stream)]:
             if value not in self.streams:
                 raise ValueError(f"{key}: unknown stream {value!r}; streams are {', '.join(names)}")
@@ -384,7 +414,7 @@ def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None
     try:
         study = StudyConfig.model_validate({**raw, "source_path": source})
     except ValidationError as exc:
-        raise format_validation_error(exc, StudyConfig, raw, source, sources=SOURCES) from None
+        raise format_validation_error(exc, StudyConfig, raw, source, sources=SOURCES, tags=STREAM_KINDS) from None
     stages_raw = raw.get("stages") or {}
     if not isinstance(stages_raw, Mapping):
         raise ConfigError(
