@@ -17,15 +17,18 @@ from workbench.config import load_study
 from workbench.data.sources import load_dataset
 from workbench.deploy.onnx_export import PROBA_TOLERANCE, VALUE_TOLERANCE, check_parity, onnx_session, to_onnx
 from workbench.errors import UserError
-from workbench.evaluation.models import ZOO, build_model
+from workbench.evaluation.models import MODEL_INPUTS, ZOO, build_model
 
 ROOT = Path(__file__).resolve().parents[2]
 #: The zoo models skl2onnx cannot convert: the workbench's own estimators, and kernel ridge.
 OWN = {"zero_r", "one_r", "bp", "ga_bp"}
 NO_CONVERTER = {"krr"}
 #: Every other zoo model must convert and reproduce scikit-learn.
-CLASSIFIERS = [m for m, (_, task) in ZOO.items() if task == "classification" and m not in OWN]
-REGRESSORS = [m for m, (_, task) in ZOO.items() if task == "regression" and m not in OWN | NO_CONVERTER]
+#: Raw-window (Rocket) models read a window tensor, not these feature tables; their refusal is
+#: tested in tests/deploy/test_window_model.py.
+WINDOW = set(MODEL_INPUTS)
+CLASSIFIERS = [m for m, (_, task) in ZOO.items() if task == "classification" and m not in OWN | WINDOW]
+REGRESSORS = [m for m, (_, task) in ZOO.items() if task == "regression" and m not in OWN | NO_CONVERTER | WINDOW]
 TRAIN_ROWS = 600
 TEST_ROWS = 1500
 

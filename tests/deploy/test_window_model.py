@@ -103,3 +103,11 @@ def test_the_feature_estimator_points_a_window_model_to_the_window_estimator(art
 
     with pytest.raises(ArtefactError, match="OnlineWindowEstimator"):
         OnlineSlipEstimator(load_model(artefact))
+
+
+def test_onnx_export_refuses_a_window_model_by_name():
+    from workbench.deploy.onnx_export import to_onnx
+    from workbench.errors import UserError
+
+    with pytest.raises(UserError, match=r"model 'minirocket' .*cannot be exported to ONNX: .*workbench's own estimator"):
+        to_onnx(_fitted(), flat_names(CHANNELS, W), label="minirocket")
