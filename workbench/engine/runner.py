@@ -198,6 +198,7 @@ def _run(config, registry, order, selected, force, workdir, progress, dataset, s
     records: list[StageRecord] = []
     executor = None
     ctx: RunContext | None = None
+    progress.begin_study(config.name, list(order))
     try:
         for name in order:
             spec = registry[name]
@@ -207,6 +208,7 @@ def _run(config, registry, order, selected, force, workdir, progress, dataset, s
                 try:
                     results[name] = store.get(key)
                     records.append(StageRecord(name, key, True, time.perf_counter() - t0))
+                    progress.stage_finished(name, cached=True, seconds=records[-1].seconds)
                     continue
                 except KeyError:
                     pass
@@ -229,6 +231,7 @@ def _run(config, registry, order, selected, force, workdir, progress, dataset, s
             store.put(key, result, {"stage": name, "study": config.name, "seconds": seconds})
             results[name] = result
             records.append(StageRecord(name, key, False, seconds))
+            progress.stage_finished(name, cached=False, seconds=seconds)
     finally:
         if executor is not None:
             executor.close()

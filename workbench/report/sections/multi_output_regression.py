@@ -22,11 +22,14 @@ def table3(result: MultiOutputResult) -> pd.DataFrame:
 def boxplots(result: MultiOutputResult, metric: str) -> go.Figure:
     """Distribution over the repetitions of each target's ``metric`` per model (paper 002 Figs 9-10)."""
     fig = go.Figure()
-    for target in result.targets:
-        for label in result.labels:
-            vals = result.per_repetition.loc[result.per_repetition.model == label, f"{target}_{metric}"]
-            fig.add_box(y=vals, name=f"{label}", legendgroup=target, x=[target] * len(vals),
-                        boxpoints="all", jitter=0.3)
+    palette = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f")
+    for k, label in enumerate(result.labels):
+        # One trace per model across the targets: each model is listed once in the legend.
+        sel = result.per_repetition.model == label
+        y = [v for target in result.targets for v in result.per_repetition.loc[sel, f"{target}_{metric}"]]
+        x = [target for target in result.targets for _ in range(int(sel.sum()))]
+        fig.add_box(y=y, x=x, name=label, legendgroup=label, boxpoints="all", jitter=0.3,
+                    marker_color=palette[k % len(palette)])
     fig.update_layout(boxmode="group", yaxis_title=f"{metric.upper()} (slip %)", xaxis_title="target",
                       margin={"t": 30})
     return fig
@@ -48,12 +51,13 @@ def examples_figure(result: MultiOutputResult, target: str) -> go.Figure:
 def info(result: MultiOutputResult, rc: ReportContext) -> Section:
     blocks = [
         Text(
-            f"{len(result.per_repetition) // max(len(result.labels), 1)} repeated hold-outs "
+            f"{result.per_repetition['repetition'].nunique()} repeated hold-outs "
             f"(n_test/n_train = {result.test_train_ratio:.3f}); normalisation fitted on each training part only. "
             f"Targets: {', '.join(result.targets)} (percent)."
         ),
-        Table("Mean errors over the repetitions", result.means, "MAE and RMSE in slip percentage points; seconds per fit.",
-              decimals=3),
+        Table("Mean errors over the repetitions", result.means, "MAE and RMSE in slip percentage points; seconds per fit."
+              + (" ZeroR (mean) and median (baseline) predict each target's training mean / median (reference rows, "
+                 "not in the paired tests)." if len(result.means) > len(result.labels) else ""), decimals=3),
         Table("Per repetition (paper 002 Table 3 layout)", table3(result), decimals=3),
         Figure("MAE over the repetitions", boxplots(result, "mae")),
         Figure("RMSE over the repetitions", boxplots(result, "rmse")),
@@ -69,7 +73,7 @@ def info(result: MultiOutputResult, rc: ReportContext) -> Section:
                            if row.significant else
                            f"GA-BP vs BP on {row.target} MAE: not significant (adjusted p = {row.p_adjusted:.3g})")
                 blocks.append(Text(verdict, "verdict"))
-    best = result.means.sort_values(f"{result.targets[0]}_mae").iloc[0]
+    best = result.means[result.means["model"].isin(result.labels)].sort_values(f"{result.targets[0]}_mae").iloc[0]
     summary = f"best {result.targets[0]} MAE: {best['model']} {best[f'{result.targets[0]}_mae']:.2f} %"
     ga = result.pairs[(result.pairs.model_a.isin(["BP", "GA-BP"])) & (result.pairs.model_b.isin(["BP", "GA-BP"]))] \
         if len(result.pairs) else result.pairs
