@@ -50,11 +50,6 @@ stages:
       - naive_bayes
       - j48
       - gradient_boosting
-      # Raw-window models (workbench/estimators/rocket.py): MiniRocket on the 10 x 170 window, and
-      # the window features concatenated with MiniRocket features; ridge head. 2,016 features
-      # (24 x 84) rather than the paper's 10,000 keep the ridge's SVD and the study's cold time small.
-      - {name: minirocket, label: "MiniRocket (raw window, 2016)", params: {rocket__n_kernels: 2016}}
-      - {name: minirocket_features, label: "window features + MiniRocket (2016)", params: {rocket__n_kernels: 2016}}
   filter_selection: {threshold: 0.2}
   wrapper_selection:
     model: naive_bayes         # cheap subset scorer: SFFS over ~100 window features
@@ -85,7 +80,5 @@ stages:
         stats: [mean, std, skew, kurtosis]
       - label: "gradient boosting (all window features)"
         model: gradient_boosting
-      - label: "window features + MiniRocket (2016)"
-        model: {name: minirocket_features, label: "window features + MiniRocket (2016)", params: {rocket__n_kernels: 2016}}
 report:
   title: "BorealTC terrain classification: published protocol vs leave-runs-out (real data)"
