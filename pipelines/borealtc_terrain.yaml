@@ -44,7 +44,12 @@ executor: {backend: joblib, n_jobs: -1}
 stages:
   eda: {rows: all, max_fit_rows: 5000}
   baselines:
-    models: [zero_r, one_r, naive_bayes, j48, gradient_boosting]
+    models:
+      - zero_r
+      - one_r
+      - naive_bayes
+      - j48
+      - gradient_boosting
   filter_selection: {threshold: 0.2}
   wrapper_selection:
     model: naive_bayes         # cheap subset scorer: SFFS over ~100 window features
