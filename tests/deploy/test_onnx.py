@@ -22,7 +22,9 @@ from workbench.evaluation.models import MODEL_INPUTS, ZOO, build_model
 ROOT = Path(__file__).resolve().parents[2]
 #: The zoo models skl2onnx cannot convert: the workbench's own estimators, and kernel ridge.
 OWN = {"zero_r", "one_r", "bp", "ga_bp"}
-NO_CONVERTER = {"krr"}
+#: skl2onnx has no converter for these: kernel ridge and the regression baselines
+#: (scikit-learn's DummyRegressor, mean and median); each is refused with the model's name.
+NO_CONVERTER = {"krr", "zero_r_regressor", "median_regressor"}
 #: Every other zoo model must convert and reproduce scikit-learn.
 #: Raw-window (Rocket) models read a window tensor, not these feature tables; their refusal is
 #: tested in tests/deploy/test_window_model.py.
@@ -157,3 +159,11 @@ def test_cli_export_onnx_writes_a_checked_graph(tmp_path, monkeypatch):
     assert json.loads(meta["workbench.features"]) == ["torque_abs", "var_accel_x", "var_gyro_y", "var_accel_z"]
     assert main(["export", str(path), "-q"]) == 0  # .wbm still the default
     assert (tmp_path / "reports" / "onnx_cli" / "model.wbm").exists()
+
+
+@pytest.mark.parametrize("name", sorted(NO_CONVERTER))
+def test_models_without_a_converter_are_refused_by_name(name, single_wheel):
+    X, y, _, _ = _split(single_wheel, "slip")
+    est = build_model(name, n_features=X.shape[1], seed=0).fit(X[:200], y[:200])
+    with pytest.raises(UserError, match=f"model '{name}'"):
+        to_onnx(est, tuple(single_wheel.features), label=name)

@@ -143,7 +143,8 @@ def test_report_in_chromium(browser, report, tmp_path):
     assert page.locator(f"#{fig_id} .scatterlayer .trace").count() == 1
 
     # a header click sorts numerically (10 after 2), a second click reverses
-    table_id = page.locator("table.wb-sortable").nth(2).get_attribute("id")
+    # by id: the answer summary and overview tables now come before the stage's own tables
+    table_id = page.locator("table.wb-sortable[id^='tbl-first-scores']").first.get_attribute("id")
     assert table_id.startswith("tbl-first-scores")
     assert score_column(page, table_id) == SCORES
     score_th = page.locator(f"#{table_id} th", has_text="score")
