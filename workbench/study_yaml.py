@@ -29,6 +29,7 @@ from yaml.nodes import MappingNode, ScalarNode, SequenceNode
 
 from workbench import limits
 from workbench.errors import ConfigError
+from workbench.file_kind import non_regular_kind
 
 _MERGE_TAG = "tag:yaml.org,2002:merge"
 
@@ -122,9 +123,7 @@ def _check_regular_file(path: Path) -> int:
     if stat.S_ISDIR(st.st_mode):
         raise ConfigError("expected a study file (YAML), got a directory", source=source)
     if not stat.S_ISREG(st.st_mode):
-        kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(st.st_mode) else
-                "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else
-                "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+        kind = non_regular_kind(st.st_mode)
         raise ConfigError(f"is {kind}; expected a regular study file (YAML)", source=source)
     return st.st_size
 

@@ -185,11 +185,15 @@ def test_swallowed_interrupt_still_stops_the_run_and_caches_nothing(tmp_path):
 def test_checking_progress_raises_once_requested():
     guard = InterruptGuard()
     progress = CheckingProgress(Progress(), guard)
-    with progress.task("t", total=2) as advance:
-        advance(1)
-        guard.requested = True
-        with pytest.raises(KeyboardInterrupt):
+    reached = []
+    # The whole block: a finished task now ticks its bar to full on exit, which checks too.
+    with pytest.raises(KeyboardInterrupt):
+        with progress.task("t", total=2) as advance:
             advance(1)
+            guard.requested = True
+            advance(1)
+            reached.append("after the tick")
+    assert reached == []  # raised by the tick itself, not only when the task closed
 
 
 # --------------------------------------------------------------------------- store

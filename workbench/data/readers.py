@@ -45,6 +45,7 @@ from workbench.data.validation import (
     to_float_column,
 )
 from workbench.errors import DataError
+from workbench.file_kind import non_regular_kind
 
 _CSV_MISSING = "an empty cell or a missing-value marker such as 'NA' or 'nan'"
 _ARFF_MISSING = "'?' or an empty value"
@@ -87,9 +88,7 @@ def _stat_regular(p: Path, source: str) -> os.stat_result:
     if stat.S_ISDIR(st.st_mode):
         raise DataError("is a directory; expected a data file", source=source)
     if not stat.S_ISREG(st.st_mode):
-        kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(st.st_mode) else
-                "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else
-                "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+        kind = non_regular_kind(st.st_mode)
         raise DataError(f"is {kind}; expected a regular data file", source=source)
     return st
 
