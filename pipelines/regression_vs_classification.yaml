@@ -20,10 +20,13 @@ stages:
     classifiers:
       - {name: svm_rbf, label: SVC}
     kernel: {base: squared_exponential, ard: true, white_noise: true}
-    # GPR fast path above 2,000 training rows: a start on 600 random rows (no restarts: the
-    # refinement on all rows moves it), then the block composite likelihood of all rows in k-d
-    # tree blocks of <= 600 rows, then the exact posterior (bench_gpr.py measures it vs exact GPR).
-    gpr_exact_threshold: 2000
+    # GPR path by estimated cost (workbench/estimators/gpr_cost.py): exact when all GPR fits are
+    # estimated within gpr_exact_budget CPU seconds, else the fast path: a start on 600 random rows
+    # (no restarts: the refinement on all rows moves it), then the block composite likelihood of all
+    # rows in k-d tree blocks of <= 600 rows, then the exact posterior (bench_gpr.py measures it vs
+    # exact GPR). Here exact GPR would take hours; the report says which path and why.
+    gpr_path: auto
+    gpr_exact_budget: 120
     gpr_subsample: 600
     gpr_restarts: 0
     gpr_hyperparameters: local_blocks

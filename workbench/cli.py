@@ -24,7 +24,7 @@ def _progress(args):
     if args.quiet:
         return Progress()
     if os.environ.get("CI") or not sys.stderr.isatty():
-        return HeartbeatProgress(sys.stderr, interval=30.0)  # a log, a pipe, CI: a line at least every 30 s
+        return HeartbeatProgress(sys.stderr)  # a log, a pipe, CI: a line at least every 30 s (WORKBENCH_HEARTBEAT_SECONDS)
     return RichProgress()
 
 

@@ -38,3 +38,56 @@ def test_rich_bars_end_full_even_without_a_total():
     p.close()
     assert tasks["load data"].completed == tasks["load data"].total == 3
     assert tasks["fits"].completed == 10 and tasks["[bold]s: all stages"].completed == 1
+
+
+def test_interval_from_the_environment_and_a_beat_between_stages(monkeypatch):
+    from workbench.engine.progress import HEARTBEAT_ENV, heartbeat_interval
+
+    monkeypatch.setenv(HEARTBEAT_ENV, "0.2")
+    assert heartbeat_interval() == 0.2
+    out = io.StringIO()
+    p = HeartbeatProgress(out)  # no interval given: the environment's
+    assert p.interval == 0.2
+    time.sleep(0.7)  # nothing running (loading data, rendering): still a line
+    p.close()
+    assert any("working (" in ln for ln in out.getvalue().splitlines())
+    for bad in ("", "abc", "-1"):
+        monkeypatch.setenv(HEARTBEAT_ENV, bad)
+        assert heartbeat_interval() == 30.0
+
+
+def test_estimate_line_and_heartbeat_inside_one_long_call():
+    out = io.StringIO()
+    p = HeartbeatProgress(out, interval=0.2)
+    p.begin_study("s", ["fit"])
+    with p.task("stage fit"):
+        p.estimate("fit", 750.0, "19 GPR fits", workers=2)
+        time.sleep(0.8)  # one long call (a factorisation) with no progress tick
+    p.close()
+    lines = out.getvalue().splitlines()
+    assert any(ln.endswith("stage fit: estimated ~12 min on 2 cores: 19 GPR fits") for ln in lines)
+    assert sum("running: stage fit" in ln for ln in lines) >= 2
+
+
+def test_estimate_text_rounding():
+    from workbench.engine.progress import estimate_text
+
+    assert estimate_text("a", 40.2, "x") == "stage a: estimated ~40 s on 1 core: x"
+    assert estimate_text("a", 725, "x", 2) == "stage a: estimated ~12 min on 2 cores: x"
+    assert estimate_text("a", 9000, "x", 2) == "stage a: estimated ~2.5 h on 2 cores: x"
+
+
+def test_the_runner_s_interrupt_wrapper_forwards_study_and_stage_lines():
+    from workbench.engine.interrupt import CheckingProgress, InterruptGuard
+
+    out = io.StringIO()
+    inner = HeartbeatProgress(out, interval=60)
+    with InterruptGuard() as guard:
+        p = CheckingProgress(inner, guard)
+        p.begin_study("s", ["a"])
+        p.estimate("a", 5.0, "2 fits")
+        p.stage_finished("a", cached=False, seconds=0.5)
+    inner.close()
+    text = out.getvalue()
+    assert "study s: 1 stages: a" in text and "stage a: estimated ~5 s on 1 core: 2 fits" in text
+    assert "stage a: done in 0.5 s [overall 1/1 stages" in text

@@ -3,10 +3,8 @@
 import numpy as np
 import pytest
 from sklearn.gaussian_process import GaussianProcessRegressor
-from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Matern, WhiteKernel
 from sklearn.utils.estimator_checks import parametrize_with_checks
-
-from sklearn.gaussian_process.kernels import Matern
 
 from workbench.estimators.gpr import FastGPRegressor, _se_white_objective, default_kernel, kd_tree_blocks
 
@@ -154,3 +152,51 @@ def test_bad_params_name_the_parameter(params, message):
 @parametrize_with_checks([FastGPRegressor(n_restarts_optimizer=0, exact_threshold=30, subsample_size=20, random_state=0)])
 def test_sklearn_compatible(estimator, check):
     check(estimator)
+
+
+def test_subsample_start_with_the_hand_written_gradient_matches_sklearn():
+    # Step a on a real subsample uses _se_white_objective; the same search with scikit-learn's
+    # generic gradient (the reference) lands on the same optimum.
+    X, y = _data(200)
+    ours = FastGPRegressor(fast=True, subsample_size=80, hyperparameters="subsample", n_restarts_optimizer=1,
+                           random_state=3).fit(X, y)
+    seed = int(np.random.RandomState(3).randint(np.iinfo(np.int32).max))
+    rows = np.sort(np.random.default_rng(seed).choice(200, 80, replace=False))
+    ref = GaussianProcessRegressor(default_kernel(2), normalize_y=True, n_restarts_optimizer=1,
+                                   random_state=seed).fit(X[rows], y[rows])
+    np.testing.assert_allclose(ours.kernel_.theta, ref.kernel_.theta, rtol=1e-3, atol=1e-3)
+    assert ours.log_marginal_likelihood_value_ == pytest.approx(ref.log_marginal_likelihood_value_, rel=1e-6)
+
+
+def test_cost_model_hand_computed():
+    from workbench.estimators.gpr_cost import COST_CONSTANTS as c
+    from workbench.estimators.gpr_cost import estimate_fit_seconds
+
+    # exact, n = 100, d = 2, p = 4, one restart: 2 runs x (10 + 3*4 = 22) evaluations of S3 n^3 + S2 n^2 p,
+    # then the posterior P3 n^3 + P2 n^2 d and the variance V n^2 t on t = 10 test rows
+    exact = 2 * 22 * (c["S3"] * 1e6 + c["S2"] * 1e4 * 4) + c["P3"] * 1e6 + c["P2"] * 1e4 * 2 + c["V"] * 1e4 * 10
+    got = estimate_fit_seconds(100, 2, 4, fast=False, restarts=1, subsample_size=50, n_test=10)
+    assert got == pytest.approx(exact)
+    # fast, n = 1000, m = 100, B = 400 (blocks of 300 rows: 1000/300 of them), no restart, hand-written gradient
+    hand = c["H3"] * 100**3 + c["H2"] * 100**2
+    blocks = (1000 / 300) * (c["H3"] * 300**3 + c["H2"] * 300**2)
+    fast = 22 * hand + 22 * blocks + c["P3"] * 1e9 + c["P2"] * 1e6 * 2
+    got = estimate_fit_seconds(1000, 2, 4, fast=True, restarts=0, subsample_size=100, block_size=400)
+    assert got == pytest.approx(fast)
+
+
+def test_choose_path_by_estimated_cost_not_rows():
+    from workbench.estimators.gpr_cost import choose_path
+
+    kw = dict(restarts=1, subsample_size=600, hyperparameters="local_blocks", block_size=1250, hand_gradient=True)
+    small = choose_path([(300, 100, 4, 6)] * 10, budget_seconds=120, **kw)
+    assert small.path == "exact" and small.exact_seconds <= 120 and small.n_fits == 10
+    assert small.describe(2).startswith("exact GPR: est. ") and "for 10 fits on 2 workers" in small.describe(2)
+    # the user's study of issue #22: ~1,900 rows, 16 features with ARD, 18 fits -> exact far over budget
+    user = choose_path([(1550, 400, 16, 18)] * 18, budget_seconds=120, **kw)
+    assert user.path == "fast" and user.exact_seconds > 20 * 60 and user.fast_seconds < user.exact_seconds / 5
+    assert "exact GPR would take ~" in user.describe(2)
+    # the same rows, fewer dimensions and fits: cost, not a row threshold, decides
+    assert choose_path([(1550, 400, 2, 4)], budget_seconds=120, **kw).path == "exact"
+    forced = choose_path([(300, 100, 4, 6)], budget_seconds=120, path="fast", **kw)
+    assert forced.path == "fast" and "as the study asks" in forced.describe()

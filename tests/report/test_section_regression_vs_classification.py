@@ -12,7 +12,7 @@ from workbench.stages.regression_vs_classification import STAGE, RegressionVsCla
 PARAMS = dict(
     regressors=[{"kind": "gpr"}, {"kind": "krr", "grid": {"alpha": [0.1], "gamma": [0.5]}}],
     classifiers=[{"name": "svm_rbf", "label": "SVC"}],
-    gpr_restarts=0, gpr_exact_threshold=50, gpr_subsample=40, tune_subsample=60, runs_splits=3,
+    gpr_restarts=0, gpr_path="fast", gpr_subsample=40, tune_subsample=60, runs_splits=3,
     ablation_max_train=None, torque_features=["f1"],
 )
 

@@ -12,6 +12,9 @@ from workbench.stages.regression_vs_classification import (
     STAGE,
     RegressionVsClassificationParams,
     RegressorSpec,
+)
+from workbench.stats.calibration import (
+    brier_score,
     class_probabilities,
     expected_calibration_error,
     interval_coverage,
@@ -23,7 +26,7 @@ FAST = dict(
     regressors=[{"kind": "gpr"}, {"kind": "svr", "grid": {"C": [10.0], "epsilon": [1.0, 5.0]}},
                 {"kind": "krr", "grid": {"alpha": [0.1], "gamma": [0.5]}}],
     classifiers=[{"name": "svm_rbf", "label": "SVC"}],
-    gpr_restarts=0, gpr_exact_threshold=50, gpr_subsample=40, tune_subsample=60, ablation_max_train=None,
+    gpr_restarts=0, gpr_path="fast", gpr_subsample=40, tune_subsample=60, ablation_max_train=None,
 )
 
 
@@ -71,6 +74,12 @@ def test_reliability_table_hand_computed():
     b = tab[tab["class"] == "b"].set_index("bin")
     gaps = [abs(0.5 - 0.1), abs(0.5 - 0.925), abs(b.loc[0, "observed_frequency"] - 0.075), abs(0.5 - 0.9)]
     assert expected_calibration_error(tab) == pytest.approx(np.mean(gaps))
+
+
+def test_brier_score_hand_computed():
+    # row 0: (0.7-1)^2 + 0.2^2 + 0.1^2 = 0.14; row 1: 0.5^2 + (0.5-1)^2 + 0 = 0.5 -> mean 0.32
+    prob = np.array([[0.7, 0.2, 0.1], [0.5, 0.5, 0.0]])
+    assert brier_score(prob, np.array([0, 1])) == pytest.approx(0.32)
 
 
 # ----------------------------------------------------------------- the stage
@@ -199,3 +208,23 @@ def test_classification_dataset_without_continuous_target_is_a_config_error(tmp_
     ctx = make_toy_context(ds, workdir=tmp_path)
     with pytest.raises(ConfigError, match="continuous target"):
         STAGE(ctx, RegressionVsClassificationParams(**FAST))
+
+
+def test_gpr_path_by_estimated_cost_is_reported(tmp_path):
+    base = {**FAST, "protocols": ["holdout"], "ablation": False, "regressors": [{"kind": "gpr"}], "classifiers": []}
+    ctx = make_toy_context(protocol="holdout", n_splits=3, n_repeats=1, workdir=tmp_path)
+    auto = STAGE(ctx, RegressionVsClassificationParams(**{**base, "gpr_path": "auto"}))
+    assert set(auto.gpr_fits["path"]) == {"exact"}  # 84 rows: far within the budget
+    assert auto.gpr_choice.startswith("exact GPR: est. ") and any(n.startswith("exact GPR") for n in auto.notes)
+    tight = STAGE(ctx, RegressionVsClassificationParams(**{**base, "gpr_path": "auto", "gpr_exact_budget": 1e-6}))
+    assert set(tight.gpr_fits["path"]) == {"fast"} and "exact GPR would take" in tight.gpr_choice
+
+
+def test_max_train_rows_caps_every_fit_and_keeps_the_test_rows(tmp_path):
+    params = RegressionVsClassificationParams(**{**FAST, "protocols": ["holdout", "leave_runs_out"], "ablation": False,
+                                                 "runs_splits": 3, "max_train_rows": 50})
+    ctx = make_toy_context(protocol="holdout", n_splits=3, n_repeats=1, workdir=tmp_path)
+    res = STAGE(ctx, params)
+    assert (res.gpr_fits["n_train"] == 50).all()
+    assert res.protocols["holdout"].n_train_mean == 50 and "capped at 50" in res.protocols["holdout"].source
+    assert res.protocols["holdout"].models["SVC"].confusion.sum() == len(ctx.splits.test)  # same test rows for all

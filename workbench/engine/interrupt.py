@@ -77,6 +77,17 @@ class CheckingProgress(Progress):
     def log(self, message: str) -> None:
         self.inner.log(message)
 
+    # Progress defines these as no-ops, so __getattr__ would never see them: forward explicitly
+    # (without this the overall count/ETA and the "stage done" lines were silently dropped).
+    def begin_study(self, study: str, stages: list[str]) -> None:
+        self.inner.begin_study(study, stages)
+
+    def stage_finished(self, name: str, *, cached: bool, seconds: float) -> None:
+        self.inner.stage_finished(name, cached=cached, seconds=seconds)
+
+    def estimate(self, stage: str, seconds: float, what: str, workers: int = 1) -> None:
+        self.inner.estimate(stage, seconds, what, workers)
+
     def close(self) -> None:
         self.inner.close()
 

@@ -6,19 +6,50 @@ The runner announces the study (:meth:`Progress.begin_study`) and each finished 
 * :class:`RichProgress` (terminal): an overall bar across the stages with its ETA, one bar per
   task; a bar always ends full (a task without a known total gets one when it finishes).
 * :class:`HeartbeatProgress` (a log file, CI, a pipe): one line when a stage starts or ends, and a
-  heartbeat line at least every ``interval`` seconds (default 30) naming what is running, its
-  count and the elapsed time, so a long stage is never minutes of silence.
+  heartbeat line at least every ``interval`` seconds (default 30, or the environment variable
+  ``WORKBENCH_HEARTBEAT_SECONDS``) naming what is running, its count and the elapsed time, so a
+  long stage is never minutes of silence. The heartbeat is a thread: it also speaks during one
+  long fit (a GP's Cholesky factorisation, libsvm) and between stages (loading data).
 * :class:`Progress`: nothing (``--quiet``).
+
+A stage that expects to take a while announces its estimate first (:meth:`Progress.estimate`):
+``stage regression_vs_classification: estimated ~12 min on 2 cores: 19 GPR fits``.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import TextIO
+
+#: Environment variable overriding the heartbeat interval in seconds (tests set it low).
+HEARTBEAT_ENV = "WORKBENCH_HEARTBEAT_SECONDS"
+
+
+def heartbeat_interval(default: float = 30.0) -> float:
+    """Seconds between heartbeat lines: ``WORKBENCH_HEARTBEAT_SECONDS`` when set to a positive number, else ``default``."""
+    raw = os.environ.get(HEARTBEAT_ENV, "").strip()
+    try:
+        value = float(raw) if raw else default
+    except ValueError:
+        return default
+    return value if value > 0 else default
+
+
+def estimate_text(stage: str, seconds: float, what: str, workers: int = 1) -> str:
+    """``stage NAME: estimated ~12 min on 2 cores: 19 GPR fits`` (rounded: s below 90 s, then min, then h)."""
+    if seconds < 90:
+        span = f"~{max(1, round(seconds))} s"
+    elif seconds < 5400:
+        span = f"~{round(seconds / 60)} min"
+    else:
+        span = f"~{seconds / 3600:.1f} h"
+    cores = f" on {workers} core{'s' if workers != 1 else ''}"
+    return f"stage {stage}: estimated {span}{cores}: {what}"
 
 
 class Progress:
@@ -37,6 +68,10 @@ class Progress:
     def log(self, message: str) -> None:
         pass
 
+    def estimate(self, stage: str, seconds: float, what: str, workers: int = 1) -> None:
+        """Announce that ``stage`` expects to take ``seconds`` (wall) on ``workers`` for ``what``."""
+        self.log(estimate_text(stage, seconds, what, workers))
+
     def close(self) -> None:
         pass
 
@@ -54,13 +89,13 @@ class HeartbeatProgress(Progress):
     Parameters
     ----------
     stream : file-like, default sys.stderr
-    interval : float, default 30
-        Longest silence, in seconds, while anything is running.
+    interval : float or None, default None
+        Longest silence, in seconds; None: :func:`heartbeat_interval` (30, or ``WORKBENCH_HEARTBEAT_SECONDS``).
     """
 
-    def __init__(self, stream: TextIO | None = None, interval: float = 30.0) -> None:
+    def __init__(self, stream: TextIO | None = None, interval: float | None = None) -> None:
         self.stream = stream or sys.stderr
-        self.interval = float(interval)
+        self.interval = float(interval) if interval is not None else heartbeat_interval()
         self._lock = threading.Lock()
         self._tasks: dict[int, list] = {}  # id -> [description, done, total, start]
         self._next = 0
@@ -98,6 +133,8 @@ class HeartbeatProgress(Progress):
                 now = time.monotonic()
                 parts = [f"{d} {n}/{t if t is not None else '?'} ({_clock(now - t0)})" for d, n, t, t0 in running]
                 self._write("running: " + "; ".join(parts) + self._overall())
+            elif due:  # between stages (loading data, rendering): still say the run is alive
+                self._write(f"working ({_clock(time.monotonic() - self._t0)} since start){self._overall()}")
 
     @contextmanager
     def task(self, description, total=None):

@@ -35,6 +35,12 @@ It is chosen automatically when ``n > exact_threshold`` (``fast="auto"``), or fo
 hyperparameters and the number of blocks are kept in ``path_``, ``hyperparameter_method_``,
 ``n_hyperparameter_`` and ``n_blocks_``.
 
+A study does not use the row threshold: :func:`workbench.estimators.gpr_cost.choose_path` picks the
+path for all its fits by their estimated cost and passes ``fast=True``/``False``. On the fast path
+the start (step a) on a real subsample of the default kernel family uses the hand-written gradient
+of :func:`_se_white_objective` (same optimiser protocol as scikit-learn, ~5-10x cheaper at 16
+features); a fit on all rows (the exact path) stays scikit-learn's reference implementation.
+
 References
 ----------
 .. [RW2006] C. E. Rasmussen and C. K. I. Williams, *Gaussian Processes for Machine Learning*,
@@ -183,23 +189,54 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
             rows = np.arange(n)  # the whole set, in order: the fast path then equals the exact fit
         else:
             rows = np.sort(np.random.default_rng(seed).choice(n, self.subsample_size, replace=False))
-        hyper = GaussianProcessRegressor(
-            kernel=kernel,
-            alpha=self.alpha,
-            normalize_y=self.normalize_y,
-            n_restarts_optimizer=self.n_restarts_optimizer,
-            random_state=seed,
-        ).fit(X[rows], y[rows])
-        self.kernel_ = hyper.kernel_
+        objective = _se_white_objective(kernel) if len(rows) < n else None
+        if objective is not None:  # a real subsample of the default kernel family: the hand-written gradient
+            self.kernel_, lml = self._fit_start(kernel, objective, X[rows], y[rows], seed)
+        else:  # all rows (the exact fit) or any other kernel: scikit-learn's reference implementation
+            hyper = GaussianProcessRegressor(
+                kernel=kernel,
+                alpha=self.alpha,
+                normalize_y=self.normalize_y,
+                n_restarts_optimizer=self.n_restarts_optimizer,
+                random_state=seed,
+            ).fit(X[rows], y[rows])
+            self.kernel_, lml = hyper.kernel_, hyper.log_marginal_likelihood_value_
         self.path_ = "fast" if fast else "exact"
         self.hyperparameter_method_ = "subsample" if fast else "exact"
         self.n_hyperparameter_ = len(rows)
         self.n_blocks_ = 1
-        self.log_marginal_likelihood_value_ = float(hyper.log_marginal_likelihood_value_)
+        self.log_marginal_likelihood_value_ = float(lml)
         if fast and self.hyperparameters == "local_blocks" and n > len(rows) and self.kernel_.n_dims > 0:
             self._fit_block_hyperparameters(X, y)
         self._fit_posterior(X, y)
         return self
+
+    def _fit_start(self, kernel: Kernel, objective, X: np.ndarray, y: np.ndarray, seed: int) -> tuple[Kernel, float]:
+        """Step a on a subsample with :func:`_se_white_objective`: scikit-learn's optimiser protocol, ~10x cheaper.
+
+        The same search as ``GaussianProcessRegressor.fit`` (L-BFGS-B within the kernel's bounds
+        from the kernel's start, then ``n_restarts_optimizer`` starts drawn log-uniformly by
+        ``RandomState(seed)``; the best log marginal likelihood wins), on the same standardised
+        target, without materialising the ``m x m x p`` gradient tensor (at d = 16 and m = 600 an
+        evaluation costs ~25 ms instead of ~140 ms).
+        """
+        y = (y - np.mean(y)) / (np.std(y) or 1.0) if self.normalize_y else y
+        Xc = X - X.mean(axis=0)
+
+        def negative(theta):
+            value, grad = objective(theta, Xc, y, self.alpha)
+            return (np.inf, np.zeros_like(theta)) if not np.isfinite(value) else (-value, -grad)
+
+        bounds = kernel.bounds
+        starts = [kernel.theta]
+        rng = check_random_state(seed)
+        starts += [rng.uniform(bounds[:, 0], bounds[:, 1]) for _ in range(self.n_restarts_optimizer)]
+        optima = []
+        for start in starts:
+            result = minimize(negative, start, jac=True, method="L-BFGS-B", bounds=bounds)
+            optima.append((result.x, float(result.fun)))
+        theta, value = min(optima, key=lambda o: o[1])
+        return kernel.clone_with_theta(theta), -value
 
     def _fit_block_hyperparameters(self, X: np.ndarray, y: np.ndarray) -> None:
         """Step b: maximise ``sum_b log p(y_b | X_b, theta)`` over k-d tree blocks of all rows.
@@ -369,3 +406,4 @@ def _se_white_objective(kernel: Kernel):
         return value, grad
 
     return objective
+

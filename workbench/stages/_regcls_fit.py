@@ -1,0 +1,82 @@
+"""One regressor fit of the regression-vs-classification stage, and the GPR path choice over all of them.
+
+A :class:`RegJob` is a picklable work item (the executor may run it in another process): spec,
+factory settings, the data, one fold's rows and seed. :func:`run_regressor` fits, predicts (with
+the GPR predictive standard deviation where wanted) and reports wall-clock fit and predict times,
+tuning included, plus what the report shows per fit (GPR path and kernel; SVR/KRR best grid point).
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.pipeline import Pipeline
+
+from workbench.estimators.gpr_cost import PathChoice, choose_path
+from workbench.estimators.subsample_search import SubsampleGridSearchRegressor
+from workbench.evaluation.regressors import RegressorSettings, RegressorSpec, build_regressor
+
+
+@dataclass(frozen=True)
+class RegJob:
+    """One regressor on one fold (rows of ``X``/``y``); ``want_std``: also the GPR predictive deviation."""
+
+    spec: RegressorSpec
+    settings: RegressorSettings
+    X: np.ndarray
+    y: np.ndarray
+    train: np.ndarray
+    test: np.ndarray
+    seed: int
+    want_std: bool
+
+
+def run_regressor(job: RegJob) -> dict[str, Any]:
+    """Fit on ``job.train``, predict ``job.test``: ``pred``, ``std``, ``fit``/``predict`` seconds, ``info``."""
+    est = build_regressor(job.spec, job.settings, job.X.shape[1], job.seed)
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        # A length scale at its upper bound means "feature irrelevant": recorded in the kernel string.
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        est.fit(job.X[job.train], job.y[job.train])
+    t1 = time.perf_counter()
+    std = None
+    if job.spec.kind == "gpr" and job.want_std:
+        Xt = est.named_steps["scale"].transform(job.X[job.test])
+        pred, std = est.named_steps["model"].predict(Xt, return_std=True)
+    else:
+        pred = est.predict(job.X[job.test])
+    t2 = time.perf_counter()
+    info: dict[str, Any] = {}
+    final = est.named_steps["model"] if isinstance(est, Pipeline) else est
+    if job.spec.kind == "gpr":
+        info = {"path": final.path_, "hyperparameter_method": final.hyperparameter_method_,
+                "n_hyperparameter": final.n_hyperparameter_, "n_blocks": final.n_blocks_, "kernel": str(final.kernel_)}
+    elif isinstance(final, SubsampleGridSearchRegressor):
+        info = {"best_params": {k.removeprefix("model__"): v for k, v in final.best_params_.items()},
+                "n_tune": final.n_tune_}
+    return {"pred": np.asarray(pred, float), "std": None if std is None else np.asarray(std, float),
+            "fit": t1 - t0, "predict": t2 - t1, "info": info, "n_train": len(job.train)}
+
+
+def gpr_path_choice(jobs: list[RegJob], settings: RegressorSettings, *, budget_seconds: float,
+                    path: Literal["auto", "exact", "fast"]) -> PathChoice | None:
+    """One exact-or-fast choice for every GPR job, by estimated cost (:func:`~workbench.estimators.gpr_cost.choose_path`).
+
+    None when there is no GPR job. The hand-written gradient (cheaper fast-path start) applies to
+    the squared-exponential kernel with white noise.
+    """
+    k = settings.kernel
+    fits = [(len(j.train), len(j.test) if j.want_std else 0, j.X.shape[1], k.n_hyperparameters(j.X.shape[1]))
+            for j in jobs if j.spec.kind == "gpr"]
+    if not fits:
+        return None
+    return choose_path(fits, restarts=settings.gpr_restarts, subsample_size=settings.gpr_subsample,
+                       hyperparameters=settings.gpr_hyperparameters, block_size=settings.gpr_block_size,
+                       hand_gradient=k.base == "squared_exponential" and k.white_noise,
+                       budget_seconds=budget_seconds, path=path)
