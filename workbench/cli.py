@@ -58,7 +58,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_init(args) -> int:
-    from workbench.data.inspect import inspect_path
+    from workbench.data.survey import inspect_path
     from workbench.study_init import study_name, write_study
 
     classes = tuple(c.strip() for c in args.classes.split(",") if c.strip()) if args.classes else None

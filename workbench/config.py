@@ -110,6 +110,9 @@ class TableSource(Strict):
     classes: tuple[str, ...] | None = None
     """Class order of a class target (e.g. ``[low, moderate, high]``); a label not listed is an error.
     Default: the ARFF/Parquet declaration, else numbers by value, else alphabetical."""
+    other_classes: Literal["error", "drop"] = "error"
+    """Rows whose label is not in ``classes``: ``error`` (default) refuses the table naming the first
+    such row; ``drop`` removes them, restricting the study to the listed classes (counted in the report)."""
 
     @model_validator(mode="after")
     def _range_policy(self) -> TableSource:

@@ -106,7 +106,8 @@ def _header(s: DataSummary, source: Path) -> list[str]:
                      f"({', '.join(f'{c} {n}' for c, n in s.runs_per_class.items())}).")
         for st in s.streams:
             rate = f"~{st.rate_hz:.3g} Hz" if st.rate_hz else "rate unknown"
-            lines.append(f"#   stream {st.name}: {st.pattern}, {rate}, columns {', '.join(st.columns)}")
+            where = f"topic {st.topic} ({st.msgtype})" if st.topic else st.pattern
+            lines.append(f"#   stream {st.name}: {where}, {rate}, columns {', '.join(st.columns)}")
     if s.task == "classification":
         counts = ", ".join(f"{c} {s.class_counts.get(c, 0)}" for c in s.classes or ())
         order = "ordered" if s.ordered else "unordered (alphabetical; set data.classes for an order)"
@@ -129,6 +130,8 @@ def _table_data(s: DataSummary, rel: str) -> list[str]:
         lines.append(f"  group: {_q(s.group)}               # kept out of the features")
     if s.task == "classification" and s.classes:
         lines.append(f"  classes: {_q(list(s.classes))}   # class order of the tables and figures")
+        if s.other_classes == "drop":
+            lines.append("  other_classes: drop          # rows of the classes not listed are removed (counted)")
     lo, hi = s.target_range or (0.0, 100.0)
     if s.task == "regression" and "slip" in str(s.target).lower():
         n = "some" if (lo < 0 or hi > 100) else "no"
@@ -143,6 +146,11 @@ def _runs_data(s: DataSummary, rel: str) -> list[str]:
     lines = ["data:", "  source: raw_runs", f"  path: {_q(rel)}", "  label_from: folder",
              f"  classes: {_q(list(s.classes or ()))}", "  streams:"]
     for st in s.streams:
+        if st.topic:  # a ROS bag topic (workbench.data.inspect_bags)
+            fields = ", ".join(f"{c}: {_q(f)}" for c, f in st.fields)
+            lines.append(f"    {st.name}: {{topic: {_q(st.topic)}, type: {_q(st.msgtype)}, fields: {{{fields}}}, "
+                         f"time: {st.time}}}")
+            continue
         lines.append(f"    {st.name}: {{pattern: {_q(st.pattern)}, columns: {_q(list(st.columns))}, time: {_q(st.time)}}}")
     lines += ["  align:", f"    reference: {ref.name}            # the fastest stream's grid",
               "    method: linear"]

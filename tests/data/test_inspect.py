@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from workbench.data.inspect import class_order, inspect_path
+from workbench.data.inspect import class_order
+from workbench.data.survey import inspect_path
 from workbench.errors import DataError
 
 
@@ -31,8 +32,10 @@ def test_class_target_order_and_flags(tmp_path):
     assert s.target == "f" and s.task == "regression"
     with pytest.raises(DataError, match="--target 'lable' is not a column; did you mean 'label'"):
         inspect_path(tmp_path / "t.csv", target="lable")
-    with pytest.raises(DataError, match="must list every class"):
-        inspect_path(tmp_path / "t.csv", classes=("low", "high"))
+    subset = inspect_path(tmp_path / "t.csv", classes=("high", "low"))
+    assert subset.classes == ("high", "low") and subset.other_classes == "drop"
+    assert subset.class_counts == {"high": 3, "low": 3} and any("'moderate' (3 rows)" in n for n in subset.notes)
+    assert inspect_path(tmp_path / "t.csv", classes=("high", "moderate", "low")).other_classes == "error"
 
 
 def test_class_order_rules():

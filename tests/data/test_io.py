@@ -352,3 +352,33 @@ def test_arff_line_numbers_count_leading_blank_lines_and_bom(tmp_path):
     path = _write(tmp_path / "t.arff", b"\xef\xbb\xbf" + text.encode())
     with pytest.raises(DataError, match=r"attribute 'y', row 2 \(line 12\): value 'mud'"):
         load_table(path, target="y")
+
+
+def test_other_classes_drop_restricts_to_listed_classes_and_counts_the_rest(tmp_path):
+    rows = ["f1,y,run"] + [f"{i}.5,{c},{i % 3}" for i, c in enumerate(["a", "b", "c", "a", "c", "b", "c"])]
+    path = _write(tmp_path / "t.csv", "\n".join(rows) + "\n")
+    with pytest.raises(DataError, match="label 'c' is not in class_order"):
+        load_table(path, target="y", class_order=["b", "a"])
+    table = load_table(path, target="y", class_order=["b", "a"], other_classes="drop")
+    assert table.classes == ("b", "a")
+    assert table.n_dropped == 3
+    assert table.frame["y"].astype(str).tolist() == ["a", "b", "a", "b"]
+    assert table.frame["f1"].tolist() == [0.5, 1.5, 3.5, 5.5]  # rows kept in file order, index reset
+    assert list(table.frame.index) == [0, 1, 2, 3]
+    assert any("removed 3 of 7 rows" in w and "'c' 3" in w for w in table.warnings)
+
+
+def test_other_classes_drop_through_a_study_file(tmp_path):
+    from workbench.config import load_study
+    from workbench.data.sources import load_dataset
+
+    rng = np.random.default_rng(0)
+    labels = np.array(["x", "y", "z"] * 20)
+    pd.DataFrame({"f1": rng.normal(size=60), "f2": rng.normal(size=60), "label": labels,
+                  "run": np.repeat(np.arange(6), 10)}).to_csv(tmp_path / "t.csv", index=False)
+    (tmp_path / "s.yaml").write_text(
+        "name: restrict\ndata: {source: table, path: t.csv, target: label, classes: [z, x], other_classes: drop}\n"
+        "splits: {protocol: repeated_kfold, n_splits: 2, n_repeats: 1}\nstages: {baselines: {models: [zero_r]}}\n")
+    dataset = load_dataset(load_study(tmp_path / "s.yaml"))
+    assert tuple(dataset.classes) == ("z", "x")
+    assert len(dataset.y) == 40

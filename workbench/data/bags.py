@@ -353,3 +353,46 @@ def describe_bag_folder(root: str | Path) -> dict[str, list[TopicSummary]]:
     for sub in sorted(p for p in root.iterdir() if p.is_dir() and bag_kind(p) is None and not p.name.startswith(".")):
         bags += [p for _, p in find_bags(sub)]
     return {str(p.relative_to(root)): describe_bag(p) for p in bags}
+
+
+def joint_names(path: str | Path, topic: str) -> tuple[str, ...]:
+    """The joint names of the first ``sensor_msgs/JointState`` message on ``topic`` (for ``workbench init``).
+
+    Deserialises one message only; an empty tuple when the topic has no message.
+    """
+    path = Path(path)
+    try:
+        with _open_reader(path) as reader:
+            conns = [c for c in reader.connections if c.topic == topic]
+            for c, _, raw in reader.messages(connections=conns):
+                return tuple(str(n) for n in reader.deserialize(raw, c.msgtype).name)
+    except Exception as exc:  # noqa: BLE001 - as in read_bag: untrusted bytes
+        raise DataError(f"cannot read topic {topic!r} ({type(exc).__name__}: {exc})", source=str(path)) from None
+    return ()
+
+
+def header_stamps_increase(path: str | Path, topic: str, n: int = 50) -> bool:
+    """Whether the first ``n`` messages on ``topic`` carry strictly increasing ``header.stamp`` times.
+
+    ``workbench init`` uses it to choose ``time: header`` or ``time: receive`` for a stream (a
+    recorder's stamps are sometimes constant or zero); a message without a header counts as False.
+    """
+    path = Path(path)
+    last = None
+    try:
+        with _open_reader(path) as reader:
+            conns = [c for c in reader.connections if c.topic == topic]
+            for k, (c, _, raw) in enumerate(reader.messages(connections=conns)):
+                if k >= n:
+                    break
+                stamp = getattr(reader.deserialize(raw, c.msgtype), "header", None)
+                if stamp is None:
+                    return False
+                ns = int(stamp.stamp.sec) * 1_000_000_000 + int(stamp.stamp.nanosec)
+                if last is not None and ns <= last:
+                    return False
+                last = ns
+    except Exception as exc:  # noqa: BLE001 - as in read_bag: untrusted bytes
+        raise DataError(f"cannot read topic {topic!r} ({type(exc).__name__}: {exc})", source=str(path)) from None
+    return True
+

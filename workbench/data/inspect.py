@@ -54,6 +54,10 @@ class StreamSummary:
     columns: tuple[str, ...]
     time: str
     rate_hz: float | None
+    topic: str | None = None
+    """A bag stream's topic (then ``pattern`` is empty and ``fields`` maps channels to field paths)."""
+    msgtype: str | None = None
+    fields: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -81,6 +85,8 @@ class DataSummary:
     streams: tuple[StreamSummary, ...] = ()
     runs_per_class: dict[str, int] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    other_classes: str = "error"
+    """``drop`` when ``--classes`` named a subset of a table's classes (``data.other_classes``)."""
 
 
 def read_sample(path: Path, nrows: int | None = SAMPLE_ROWS) -> tuple[pd.DataFrame, dict[str, tuple[str, ...]]]:
@@ -253,25 +259,3 @@ def inspect_runs(root: Path, *, classes: tuple[str, ...] | None = None) -> DataS
     return DataSummary(kind="raw_runs", path=root, target="label", task="classification", classes=order,
                        ordered=ordered, class_counts=counts, group="run", n_groups=sum(counts.values()),
                        streams=tuple(summaries), runs_per_class=counts, notes=tuple(notes))
-
-
-def inspect_path(path: str | Path, *, target: str | None = None, task: str | None = None,
-                 group: str | None = None, classes: tuple[str, ...] | None = None) -> DataSummary:
-    """Inspect a table file or a raw-runs folder (see :func:`inspect_table`, :func:`inspect_runs`)."""
-    p = Path(path).expanduser()
-    if not p.exists():
-        raise DataError("no such file or folder", source=str(p))
-    if p.is_dir():
-        return inspect_runs(p, classes=classes)
-    summary = inspect_table(p, target=target, task=task, group=group)
-    if classes and summary.task == "classification":
-        unknown = [c for c in classes if c not in (summary.classes or ())]
-        left = [c for c in (summary.classes or ()) if c not in classes]
-        if left:
-            raise DataError(f"--classes sets the class order of a table and must list every class; {left[0]!r} is "
-                            "missing (to leave classes out, remove their rows from the table)", source=str(p))
-        if unknown:
-            raise DataError(f"--classes: {unknown[0]!r} is not a class of column {summary.target!r}; classes: "
-                            f"{', '.join(summary.classes or ())}", source=str(p))
-        summary = DataSummary(**{**summary.__dict__, "classes": tuple(classes), "ordered": True})
-    return summary

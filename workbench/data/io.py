@@ -2,7 +2,8 @@
 
 Every problem with the input is one :class:`~workbench.errors.DataError` naming the file, the
 column and the first bad row, and saying what was expected. Rows are never dropped here
-(``n_dropped`` is always 0 from this module; cleaning steps that drop rows report their own).
+(``n_dropped`` counts the rows removed by ``other_classes='drop'``; cleaning steps that drop rows report
+their own).
 
 Row numbering convention, used in every message: ``row N`` is the N-th *data* row counted from 1
 (header or ARFF declarations not counted); where known, the file line follows, e.g.
@@ -152,6 +153,7 @@ def load_table(
     n_folds: int | None = None,
     keep: Sequence[str] = ("run", "t"),
     class_order: Sequence[str] | None = None,
+    other_classes: str = "error",
 ) -> LoadedTable:
     """Read and validate a feature table (``.csv``, ``.parquet``/``.pq``, ``.arff``).
 
@@ -175,6 +177,10 @@ def load_table(
     class_order : sequence of str, optional
         Canonical class order. Default: the ARFF nominal declaration (or a Parquet categorical's
         categories), else numeric labels by value, else sorted.
+    other_classes : {"error", "drop"}, default "error"
+        What to do with rows whose label is not in ``class_order``: refuse the table naming the
+        first such row, or remove them (restricting a study to some classes; the count per
+        removed label is a note and ``n_dropped``). Ignored without ``class_order``.
 
     Returns
     -------
@@ -194,6 +200,8 @@ def load_table(
     """
     if task not in ("classification", "regression"):
         raise ValueError(f"task must be 'classification' or 'regression', got {task!r}")
+    if other_classes not in ("error", "drop"):
+        raise ValueError(f"other_classes must be 'error' or 'drop', got {other_classes!r}")
     if n_folds is not None and (isinstance(n_folds, bool) or not isinstance(n_folds, int) or n_folds < 2):
         raise ValueError(f"n_folds must be an integer >= 2 or None, got {n_folds!r}")
     source = str(path)
@@ -253,8 +261,11 @@ def load_table(
             frame[c] = frame[c].astype(str)
 
     classes: tuple[str, ...] | None = None
+    n_dropped = 0
     if task == "classification":
         labels = _labels(target_raw)
+        if class_order is not None and other_classes == "drop":
+            frame, labels, n_dropped = _drop_other_classes(frame, labels, class_order, target, notes)
         classes = _class_order(labels, raw, target, class_order, source, notes)
         frame[target] = pd.Categorical(labels, categories=list(classes))
         counts = pd.Series(labels).value_counts()
@@ -288,10 +299,24 @@ def load_table(
         target=target,
         source=source,
         classes=classes,
-        n_dropped=0,
+        n_dropped=n_dropped,
         fingerprint=_fingerprint(frame, features, target, classes),
         warnings=notes,
     )
+
+
+def _drop_other_classes(frame: pd.DataFrame, labels: np.ndarray, class_order: Sequence[str], target: str,
+                        notes: list[str]) -> tuple[pd.DataFrame, np.ndarray, int]:
+    """Remove the rows whose label is not in ``class_order``; one note counts them per label."""
+    wanted = {str(c) for c in class_order}
+    keep = np.asarray([lab in wanted for lab in labels], dtype=bool)
+    n_dropped = int(np.count_nonzero(~keep))
+    if n_dropped:
+        removed = pd.Series(labels[~keep]).value_counts()
+        listed = ", ".join(f"{lab!r} {int(n)}" for lab, n in removed.items())
+        notes.append(f"data.classes keeps {len(wanted)} classes: removed {n_dropped} of {len(labels)} rows "
+                     f"of other classes in column {target!r} ({listed})")
+    return frame.loc[keep], labels[keep], n_dropped
 
 
 def _class_order(labels: np.ndarray, raw: RawTable, target: str, class_order: Sequence[str] | None,

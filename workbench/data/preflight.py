@@ -72,9 +72,13 @@ def check_table(config) -> list[str]:
                                 source=source)
             if data.classes:
                 unknown = [c for c in found if c not in data.classes]
-                if unknown:
+                if unknown and data.other_classes == "drop":
+                    out.append(f"data.other_classes: drop removes the rows of {', '.join(map(repr, unknown))} "
+                               "(not in data.classes)")
+                elif unknown:
                     raise DataError(f"data.classes: label {unknown[0]!r} of column {data.target!r} is not listed "
-                                    f"({', '.join(data.classes)})", source=source)
+                                    f"({', '.join(data.classes)}); list it, or set data.other_classes: drop to "
+                                    "restrict the study to the listed classes", source=source)
                 order = tuple(c for c in data.classes if c in found)
             else:
                 order, _ = class_order(found, nominal.get(data.target))

@@ -220,6 +220,7 @@ def table_dataset(data, *, study_file: str | None, n_folds: int | None = None) -
         keep=keep,
         n_folds=None if discretise else n_folds,
         class_order=list(data.classes) if data.classes else None,
+        other_classes=data.other_classes,
     )
     frame = loaded.frame.copy()
     features = tuple(loaded.features)
