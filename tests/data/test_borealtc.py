@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import pytest
@@ -55,9 +54,7 @@ def test_study_dataset_windows_and_notes(monkeypatch):
 
     monkeypatch.delenv("WORKBENCH_BOREALTC_DIR", raising=False)
     config = load_study(STUDY)
-    t0 = time.perf_counter()
-    ds = load_dataset(config)
-    assert time.perf_counter() - t0 < 25
+    ds = load_dataset(config)  # its load time is measured by make bench (bench_micro), not asserted here
     assert ds.classes == tuple(EXPECTED_RUNS) and not ds.simulated
     assert ds.extra["runs_per_class"] == EXPECTED_RUNS
     assert {k for k, _ in ds.extra["skipped_runs"]} == MISSING
@@ -89,11 +86,9 @@ def test_full_study_meets_the_published_protocol_targets(tmp_path):
     from workbench.engine.runner import run_study
 
     config = load_study(STUDY)
-    t0 = time.perf_counter()
     # The protocol comparison and its upstream chain; the nested estimate (not upstream of it) is
     # covered by tests/stages/test_nested_estimate.py and `make report`.
     outcome = run_study(config, workdir=tmp_path, only=["protocol_comparison"])
-    assert time.perf_counter() - t0 < 600
     table = outcome.results["protocol_comparison"].table.set_index("model")
     svm = table.loc["SVM replica (poly-4, C=100, moments)"]
     assert abs(svm["shared_pct"] - 78.04) <= 3.0

@@ -113,18 +113,6 @@ def test_class_order_error():
         OneRClassifier(class_order=("a", "b")).fit(np.zeros((3, 1)), ["a", "b", "c"])
 
 
-def test_fit_is_fast_on_13k_rows():
-    import time
-
-    rng = np.random.default_rng(1)
-    X = rng.normal(size=(13_000, 4))
-    y = np.digitize(X[:, 0] + rng.normal(size=13_000), [-0.5, 0.5])
-    model = OneRClassifier()
-    model.fit(X, y)
-    start = time.perf_counter()
-    model.fit(X, y)
-    assert time.perf_counter() - start < 0.25  # ~20 ms on a laptop; generous for CI
-
 
 def test_predict_with_feature_is_the_rule_of_that_column_alone():
     rng = np.random.default_rng(4)

@@ -1,7 +1,6 @@
 """Classification and regression scores agree with scikit-learn."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -112,16 +111,6 @@ def test_bad_classification_input(y, p, labels, match):
     with pytest.raises(UserError, match=match):
         classification_scores(y, p, labels)
 
-
-def test_fast_enough_for_wrapper_selection():
-    rng = np.random.default_rng(0)
-    y = rng.choice(LABELS, 2000)
-    p = rng.choice(LABELS, 2000)
-    start = time.perf_counter()
-    for _ in range(200):
-        classification_scores(y, p, LABELS)
-    # ~0.1 ms per call on a laptop; a generous bound so CI load does not flake it.
-    assert time.perf_counter() - start < 2.0
 
 
 @pytest.mark.parametrize("seed", range(5))
