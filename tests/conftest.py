@@ -50,7 +50,8 @@ def make_toy_context(dataset: Dataset | None = None, *, protocol: str = "repeate
     """A RunContext over a toy dataset, for calling one stage directly in a test."""
     from pathlib import Path
 
-    from workbench.config import SplitConfig, parse_study
+    from workbench.config import SplitConfig
+    from workbench.study import parse_study
     from workbench.data.splits import make_splits
     from workbench.engine.context import RunContext
     from workbench.engine.executor import JoblibExecutor

@@ -6,7 +6,7 @@ import pytest
 import yaml
 
 from tests.engine.toy_stages import REGISTRY
-from workbench.config import load_study, parse_study
+from workbench.study import load_study, parse_study
 from workbench.errors import ConfigError
 
 BASE = {"name": "toy", "data": {"source": "table", "path": "x.csv", "target": "y"}}

@@ -34,10 +34,10 @@ def _say(args, text: str) -> None:
 
 
 def cmd_validate(args) -> int:
-    from workbench.config import load_study
     from workbench.engine.connections import check_connections
     from workbench.engine.runner import stage_order
     from workbench.stages import REGISTRY
+    from workbench.study import load_study
 
     config = load_study(args.study)
     order = stage_order(config, REGISTRY, str(args.study))
@@ -72,29 +72,23 @@ def cmd_init(args) -> int:
 
 def misleading_figure_warnings(config) -> list[dict]:
     """Warnings where a figure of this study would mislead (opens the data and makes the folds; fits nothing)."""
-    from workbench.data.sources import load_dataset
-    from workbench.data.splits import make_splits
-    from workbench.engine.runner import default_workdir
-    from workbench.engine.store import ResultStore
     from workbench.report.misleading import study_warnings
+    from workbench.study import Study
 
-    ds = load_dataset(config, store=ResultStore(default_workdir() / "cache"))
-    group = config.splits.group
-    splits = make_splits(config.splits, ds.y, seed=config.seed, task=ds.task,
-                         groups=ds.frame[group].to_numpy() if group in ds.frame else None)
+    study = Study(config)
+    ds, splits = study.dataset, study.splits
     nested = "nested_estimate" in config.stages and bool(ds.group) and ds.group in ds.frame
     return study_warnings(config, ds, splits, list(config.stages), nested_grouped=nested)
 
 
 def cmd_run(args) -> int:
-    from workbench.config import load_study
-    from workbench.engine.runner import run_study
+    from workbench.study import Study, load_study
 
     config = load_study(args.study)
     only = [s.strip() for s in args.stages.split(",") if s.strip()] if args.stages else None
     progress = _progress(args)
     try:
-        outcome = run_study(config, only=only, force=args.force, progress=progress)
+        outcome = Study(config).run(only=only, force=args.force, progress=progress)
     finally:
         progress.close()
     for rec in outcome.records:
@@ -109,8 +103,8 @@ def cmd_run(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from workbench.config import load_study
     from workbench.report.build import render_study_report
+    from workbench.study import load_study
 
     config = load_study(args.study)
     path = render_study_report(config, out_root=Path(args.out))
@@ -119,8 +113,8 @@ def cmd_report(args) -> int:
 
 
 def cmd_run_all(args) -> int:
-    from workbench.config import load_study
     from workbench.report.build import StudiesFailed, run_all
+    from workbench.study import load_study
 
     studies = list(args.studies) or sorted(Path(args.pipelines).glob("*.yaml"))
     if not studies:
@@ -155,22 +149,17 @@ def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str
     Returns None when the study has no decision stage; raises a UserError when it has one but no
     cached run.
     """
-    from workbench.data.sources import load_dataset
     from workbench.deploy.artefact import export_decision
-    from workbench.engine.runner import default_workdir, load_latest_manifest
-    from workbench.engine.store import ResultStore
     from workbench.errors import UserError
+    from workbench.study import Study
 
     if "decision" not in config.stages:
         return None
-    workdir = default_workdir()
-    manifest = load_latest_manifest(workdir, config.name)
-    key = next((s["key"] for s in (manifest or {}).get("stages", []) if s["name"] == "decision"), None)
-    store = ResultStore(workdir / "cache")
     try:
-        decision = store.get(key) if key else None
-    except KeyError:
-        decision = None
+        run = Study(config).reopen()
+    except UserError:
+        run = None
+    decision = run.results.get("decision") if run is not None else None
     if decision is None:
         raise UserError(
             f"no cached decision for study '{config.name}': run `workbench run {config.source_path}` first",
@@ -179,13 +168,13 @@ def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str
     if fmt == "onnx":
         from workbench.deploy.onnx_export import export_onnx
 
-        return export_onnx(out, decision, load_dataset(config, store=store), config=config)
-    return export_decision(out, decision, load_dataset(config, store=store), config=config, key_file=key_file)
+        return export_onnx(out, decision, run.dataset, config=config)
+    return export_decision(out, decision, run.dataset, config=config, key_file=key_file)
 
 
 def cmd_export(args) -> int:
-    from workbench.config import load_study
     from workbench.errors import ConfigError
+    from workbench.study import load_study
 
     config = load_study(args.study)
     fmt = getattr(args, "format", "wbm")

@@ -421,7 +421,7 @@ def _read_yaml(path: Path) -> Any:
     return read_study_yaml(path)
 
 
-def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None) -> StudyConfig:
+def parse_study(raw: Any, source: str, registry: Mapping[str, Any]) -> StudyConfig:
     """Validate a parsed study mapping into a :class:`StudyConfig`.
 
     Parameters
@@ -431,11 +431,9 @@ def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None
     source
         File name used in error messages.
     registry
-        Stage name -> stage spec (anything with a ``Params`` pydantic model). Defaults to the
-        built-in stages.
+        Stage name -> stage spec (anything with a ``Params`` pydantic model). The schema does
+        not know the stages; :func:`workbench.study.load_study` passes the built-in ones.
     """
-    if registry is None:
-        from workbench.stages import REGISTRY as registry  # noqa: N811 - late import avoids a cycle
     if not isinstance(raw, Mapping):
         raise ConfigError(f"expected a mapping at the top level, got {type(raw).__name__}", source=source)
     try:
@@ -472,7 +470,10 @@ def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None
     return study.model_copy(update={"stages": validated})
 
 
-def load_study(path: str | Path, registry: Mapping[str, Any] | None = None) -> StudyConfig:
-    """Read and validate a study file. Raises :class:`ConfigError` with a precise message."""
+def load_study(path: str | Path, registry: Mapping[str, Any]) -> StudyConfig:
+    """Read and validate a study file against ``registry``. Raises :class:`ConfigError` with a precise message.
+
+    :func:`workbench.study.load_study` is the same with the built-in stages.
+    """
     path = Path(path)
     return parse_study(_read_yaml(path), str(path), registry)

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import yaml
 
-from workbench.config import parse_study
+from workbench.study import parse_study
 from workbench.data.inspect import DataSummary
 from workbench.errors import UserError
 

@@ -14,7 +14,7 @@ import pandas as pd
 
 from workbench.data.cleaning import drop_out_of_range_slip
 from workbench.data.features import FeatureConfig, build_feature_table
-from workbench.sim.calibration import calibration_table
+from workbench.evaluation.calibration import calibration_table
 from workbench.sim.single_wheel import simulate_runs
 
 ROOT = Path(__file__).resolve().parents[2]

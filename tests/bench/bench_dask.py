@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def main(argv: list[str] | None = None) -> dict:
-    from workbench.config import parse_study
+    from workbench.study import parse_study
     from workbench.data.sources import load_dataset
     from workbench.data.splits import make_splits
     from workbench.engine.executor import DaskExecutor

@@ -28,7 +28,7 @@ def main(argv: list[str] | None = None) -> dict:
     from sklearn.preprocessing import StandardScaler
     from threadpoolctl import threadpool_limits
 
-    from workbench.config import parse_study
+    from workbench.study import parse_study
     from workbench.data.sources import load_dataset
     from workbench.estimators.gpr import FastGPRegressor
 

@@ -4,7 +4,7 @@ Run: ``python tests/bench/bench_online.py``; writes ``reports/bench/online.json`
 Each model is trained on 10 simulated runs (default recipe: |T| and the variances of accel-x,
 pitch rate, accel-z over 30 samples), exported, loaded back (so the timed path is the deployed
 one), and a full held-out simulated run is replayed sample by sample through
-:class:`workbench.online.OnlineSlipEstimator`. Median and p99 are over the samples that yield an
+:class:`workbench.deploy.online.OnlineSlipEstimator`. Median and p99 are over the samples that yield an
 estimate. Targets: trees median <= 0.2 ms, p99 <= 1 ms; GPR p99 <= 2 ms. The GP's per-sample
 cost grows with its training-set size n (k(x*, X) is O(n), the triangular solve for the std
 O(n^2)), so GPR is measured at several n. The machine's load average is recorded: on a shared
@@ -29,7 +29,7 @@ sys.path.insert(0, str(ROOT))
 from workbench.config import FeatureRecipe  # noqa: E402
 from workbench.data.features import build_feature_table  # noqa: E402
 from workbench.deploy import export_model, load_model, recipe_from_feature_recipe  # noqa: E402
-from workbench.online import OnlineSlipEstimator  # noqa: E402
+from workbench.deploy.online import OnlineSlipEstimator  # noqa: E402
 from workbench.sim.single_wheel import simulate_runs  # noqa: E402
 
 FEATURES = ["torque_abs", "var_accel_x", "var_gyro_y", "var_accel_z"]

@@ -34,7 +34,7 @@ sys.path.insert(0, str(ROOT))
 import onnxruntime as ort  # noqa: E402
 from threadpoolctl import threadpool_limits  # noqa: E402
 
-from workbench.config import load_study  # noqa: E402
+from workbench.study import load_study  # noqa: E402
 from workbench.data.sources import load_dataset  # noqa: E402
 from workbench.deploy.onnx_export import INPUT, PROBA_TOLERANCE, VALUE_TOLERANCE, check_parity, to_onnx  # noqa: E402
 from workbench.errors import UserError  # noqa: E402

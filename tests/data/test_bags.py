@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from tests.data.bag_writer import BAG_STREAMS, CSV_STREAMS, simulated_streams, write_bag, write_trees
-from workbench.config import load_study
+from workbench.study import load_study
 from workbench.data.bags import FieldPath, describe_bag, describe_bag_folder, normalise_type
 from workbench.data.sources import load_dataset
 from workbench.errors import ConfigError, DataError
@@ -218,7 +218,7 @@ def test_csv_reference_has_the_expected_windows(csv_dataset):
     ({"topic": "/imu", "type": "t", "fields": {}}, "fields must map at least one channel"),
 ])
 def test_bag_stream_config_errors_name_the_key(stream, expected):
-    from workbench.config import parse_study
+    from workbench.study import parse_study
 
     raw = {"name": "x", "data": {"source": "raw_runs", "path": "p", "align": {"reference": "imu"},
                                  "streams": {"imu": stream}}}

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from workbench.config import load_study
+from workbench.study import load_study
 from workbench.data.runs import StreamSpec, load_runs
 
 REPO = Path(__file__).resolve().parents[2]
@@ -86,7 +86,7 @@ def test_environment_variable_overrides_the_study_path(monkeypatch, tmp_path):
 @pytest.mark.slow
 def test_full_study_meets_the_published_protocol_targets(tmp_path):
     """The whole pipeline on the real data (minutes): SVM replica near 78 %, best model >= 94 %."""
-    from workbench.engine.runner import run_study
+    from workbench.study import run_study
 
     config = load_study(STUDY)
     t0 = time.perf_counter()

@@ -154,7 +154,7 @@ RAW = {
     ({"windows": {"lenght_s": 1}}, "did you mean 'data.windows.length_s'?"),
 ])
 def test_raw_runs_config_errors(change, expected):
-    from workbench.config import parse_study
+    from workbench.study import parse_study
     from workbench.errors import ConfigError
 
     raw = {"name": "t", "data": {**RAW, **change}}

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from workbench.config import parse_study
+from workbench.study import parse_study
 from workbench.data.sources import load_dataset, resolve_path
 from workbench.engine.store import ResultStore
 from workbench.errors import DataError

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from workbench.config import parse_study
+from workbench.study import parse_study
 from workbench.data.runs import AlignedRun
 from workbench.data.sources import simulated_single_wheel
 from workbench.data.window_tensor import flat_names, tensor_from_windows, trailing_tensor

@@ -13,7 +13,7 @@ import onnx
 import pytest
 from threadpoolctl import threadpool_limits
 
-from workbench.config import load_study
+from workbench.study import load_study
 from workbench.data.sources import load_dataset
 from workbench.deploy.onnx_export import PROBA_TOLERANCE, VALUE_TOLERANCE, check_parity, onnx_session, to_onnx
 from workbench.errors import UserError

@@ -99,7 +99,7 @@ def test_stream_rejects_a_short_sample(artefact):
 
 
 def test_the_feature_estimator_points_a_window_model_to_the_window_estimator(artefact):
-    from workbench.online import OnlineSlipEstimator
+    from workbench.deploy.online import OnlineSlipEstimator
 
     with pytest.raises(ArtefactError, match="OnlineWindowEstimator"):
         OnlineSlipEstimator(load_model(artefact))

@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from workbench.config import parse_study
-from workbench.engine.runner import run_study
+from workbench.study import parse_study
+from workbench.study import run_study
 
 ROOT = Path(__file__).resolve().parents[2]
 STUDIES = sorted((ROOT / "pipelines").glob("*.yaml"))
@@ -66,7 +66,7 @@ def test_pipeline_runs_and_renders_on_a_reduced_configuration(study, tmp_path):
 
 @pytest.mark.parametrize("study", STUDIES, ids=lambda p: p.stem)
 def test_every_pipeline_file_validates(study):
-    from workbench.config import load_study
+    from workbench.study import load_study
     from workbench.engine.runner import stage_order
     from workbench.stages import REGISTRY
 

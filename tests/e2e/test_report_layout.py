@@ -16,8 +16,8 @@ import pytest
 import yaml
 
 from tests.e2e.test_pipelines import STUDIES, reduce_study
-from workbench.config import parse_study
-from workbench.engine.runner import run_study
+from workbench.study import parse_study
+from workbench.study import run_study
 from workbench.report.build import render_study_report
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from tests.conftest import make_toy_dataset
-from workbench.config import parse_study
-from workbench.engine.runner import run_study
+from workbench.study import parse_study
+from workbench.study import run_study
 
 pytestmark = pytest.mark.slow
 

@@ -15,10 +15,9 @@ import pytest
 
 from tests.conftest import make_toy_dataset
 from tests.engine.toy_stages import REGISTRY
-from workbench.config import parse_study
-from workbench.engine.runner import run_study
 from workbench.engine.store import ResultStore
 from workbench.errors import ConfigError
+from workbench.study import parse_study, run_study
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -151,7 +150,7 @@ KILL_SCRIPT = textwrap.dedent(
     from tests.conftest import make_toy_dataset
     from tests.engine.test_runner_cache import toy_config
     from tests.engine.toy_stages import REGISTRY
-    from workbench.engine.runner import run_study
+    from workbench.study import run_study
     import workbench.engine.store as store
 
     real_dump = joblib.dump
@@ -182,7 +181,8 @@ def test_sigkill_during_stage_write_leaves_no_corrupt_entry(tmp_path):
     # The partial file is only in the staging area; no entry under its key.
     store = ResultStore(workdir / "cache")
     entries = [p for p in (workdir / "cache").glob("??/*") if p.is_dir()]
-    assert len(entries) == 1  # only stage 'first' completed
+    # only stage 'first' completed (beside the dataset and folds the run stores for its report)
+    assert sorted(store.meta(p.name)["stage"] for p in entries) == ["dataset", "first", "splits"]
     assert list((workdir / "cache" / "tmp").rglob("result.joblib"))  # the half-written file is in staging
     out = run_study(toy_config(), registry=REGISTRY, workdir=workdir, dataset=make_toy_dataset())
     assert {r.name: r.cache_hit for r in out.records} == {"first": True, "second": False}

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.config import SplitConfig, parse_study
+from workbench.config import SplitConfig
+from workbench.study import parse_study
 from workbench.data.sources import simulated_single_wheel
 from workbench.data.splits import make_splits
 from workbench.errors import ConfigError

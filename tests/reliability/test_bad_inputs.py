@@ -365,8 +365,6 @@ CASES: list[Case] = [
          skip="root ignores file permissions" if hasattr(os, "geteuid") and os.geteuid() == 0 else None),
     Case("workbench_home_is_a_file", {**GOOD_RUN, "home": "a file"}, R, ("CASE/home", "Not a directory", "a file is in the way", "WORKBENCH_HOME"),
          env={"WORKBENCH_HOME": "home"}),
-    Case("report_data_changed_since_run", {**GOOD_RUN}, ("report", "s.yaml", "--out", "reports"),
-         ("data of study 't' changed since its last run",), before=(R, ("__rewrite_csv__",))),
     # ----------------------------------------------------------------- model artefacts (predict)
     Case("predict_model_missing", {"in.csv": csv_text()}, ("predict", "m.wbm", "--input", "in.csv"), ("m.wbm",)),
     Case("predict_model_is_pickle", {"m.wbm": pickle_model, "in.csv": csv_text()},

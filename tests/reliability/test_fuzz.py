@@ -24,7 +24,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from workbench.cli import one_paragraph
-from workbench.config import StudyConfig, parse_study
+from workbench.config import StudyConfig
+from workbench.study import parse_study
 from workbench.data.io import LoadedTable, check_time_column, load_table, read_raw_table
 from workbench.errors import UserError, WorkbenchError
 
@@ -247,7 +248,7 @@ def test_parse_study_on_mutated_mappings(raw):
 @fuzz(60)
 @given(raw=mutated_study(), noise=st.text(max_size=20), where=st.integers(0, 400))
 def test_load_study_on_yaml_text(raw, noise, where):
-    from workbench.config import load_study
+    from workbench.study import load_study
 
     text = yaml.safe_dump(raw, sort_keys=False)
     text = text[:where] + noise + text[where:]

@@ -5,21 +5,18 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
-import sys
-import types
 
 import pandas as pd
 import pytest
 
 from tests.conftest import make_toy_dataset
 from tests.engine.toy_stages import REGISTRY
-from workbench.config import parse_study
-from workbench.engine.runner import run_study
 from workbench.errors import UserError
 from workbench.report import build
 from workbench.report import html as page
 from workbench.report.model import ReportContext, Section, Table, Text
 from workbench.report.sections import header
+from workbench.study import parse_study, run_study
 
 STUDY = {
     "data": {"source": "table", "path": "toy.csv", "target": "slip_class"},
@@ -66,7 +63,7 @@ def toy_run(tmp_path):
 
 def render(cfg, ds, tmp_path, **kw):
     kw.setdefault("sections", SECTIONS)
-    return build.build_study_report(cfg, tmp_path / "reports", tmp_path / "wb", dataset=ds, **kw)
+    return build.build_study_report(cfg, tmp_path / "reports", tmp_path / "wb", **kw)
 
 
 def test_report_has_a_section_per_stage_run_from_the_cache(toy_run):
@@ -91,7 +88,7 @@ def test_report_never_runs_a_stage(toy_run, monkeypatch):
     def boom(*a, **k):
         raise AssertionError("rendering started a run")
 
-    monkeypatch.setattr(runner, "run_study", boom)
+    monkeypatch.setattr(runner, "run_stages", boom)
     monkeypatch.setattr(runner, "make_executor", boom)
     before = sorted(p.relative_to(tmp_path) for p in (tmp_path / "wb").rglob("*"))
     render(cfg, ds, tmp_path)
@@ -134,7 +131,7 @@ def test_failing_section_shows_an_error_block_and_the_rest_renders(toy_run):
 def test_no_cached_run_is_a_clear_user_error(tmp_path):
     cfg = toy_config(name="never_run")
     with pytest.raises(UserError, match=r"no cached run of study 'never_run'.*workbench run pipelines/never_run.yaml"):
-        build.render_study_report(cfg, tmp_path / "reports", tmp_path / "wb", dataset=make_toy_dataset())
+        build.render_study_report(cfg, tmp_path / "reports", tmp_path / "wb")
 
 
 def test_cleared_cache_is_a_clear_user_error(toy_run):
@@ -146,13 +143,12 @@ def test_cleared_cache_is_a_clear_user_error(toy_run):
         render(cfg, ds, tmp_path)
 
 
-def test_changed_data_or_folds_are_refused(toy_run):
+def test_changed_split_settings_are_noted_not_remade(toy_run):
     cfg, ds, _, tmp_path = toy_run
-    with pytest.raises(UserError, match="data of study 'toy' changed since its last run"):
-        render(cfg, make_toy_dataset(seed=5), tmp_path)
     moved = cfg.model_copy(update={"seed": 99})
-    with pytest.raises(UserError, match="split settings or seed"):
-        render(moved, ds, tmp_path)
+    text = render(moved, ds, tmp_path).path.read_text()
+    # the page shows the run's folds (stored with it) and says the study file has moved on
+    assert "differs from the one this run used" in text
 
 
 def test_changed_study_file_is_noted(toy_run):
@@ -162,16 +158,28 @@ def test_changed_study_file_is_noted(toy_run):
     assert "differs from the one this run used" in text
 
 
-def test_data_loading_failure_is_a_user_error(toy_run, monkeypatch):
+def test_report_renders_from_the_stored_run_without_reading_the_data(toy_run, monkeypatch):
+    cfg, ds, _, tmp_path = toy_run
+    import workbench.data.splits as splits
+    import workbench.study as study
+
+    def boom(*a, **k):
+        raise AssertionError("the report read the data source or remade the folds")
+
+    monkeypatch.setattr(study, "load_dataset", boom)
+    monkeypatch.setattr(study, "study_splits", boom)
+    monkeypatch.setattr(splits, "make_splits", boom)
+    report = build.build_study_report(cfg, tmp_path / "reports", tmp_path / "wb", sections=SECTIONS)
+    assert f"<td>{ds.n_rows}</td>" in report.path.read_text() or str(ds.n_rows) in report.path.read_text()
+
+
+def test_run_without_stored_data_is_a_user_error(toy_run):
     cfg, _, _, tmp_path = toy_run
-    fake = types.ModuleType("workbench.data.sources")
-
-    def load_dataset(config, store=None):
-        raise RuntimeError("disk on fire")
-
-    fake.load_dataset = load_dataset
-    monkeypatch.setitem(sys.modules, "workbench.data.sources", fake)
-    with pytest.raises(UserError, match="could not load the data of study 'toy'.*disk on fire"):
+    latest = tmp_path / "wb" / "runs" / "toy" / "latest.json"
+    manifest = json.loads(latest.read_text())
+    del manifest["data"]["key"]  # a run by an older workbench
+    latest.write_text(json.dumps(manifest))
+    with pytest.raises(UserError, match="cached data or folds of study 'toy' are missing.*workbench run"):
         build.render_study_report(cfg, tmp_path / "reports", tmp_path / "wb", sections=SECTIONS)
 
 
@@ -200,7 +208,7 @@ def test_index_lists_every_study_with_its_verdict(tmp_path):
     for name, sections in (("alpha", SECTIONS), ("beta", {"first": first_section, "second": first_section})):
         cfg = toy_config(name=name)
         run_study(cfg, registry=REGISTRY, workdir=wb, dataset=ds)
-        entries.append(build.build_study_report(cfg, out, wb, dataset=ds, sections=sections).entry)
+        entries.append(build.build_study_report(cfg, out, wb, sections=sections).entry)
     assert entries[0].verdict == f"value is {3 * ds.frame['f1'].sum():.2f}"  # the summary a section set
     assert entries[1].verdict.startswith("2 stages run in ")  # fallback: no section sets a summary
     index = build.render_index(entries, out)
@@ -234,9 +242,9 @@ def test_large_report_gets_a_visible_note(toy_run, monkeypatch, caplog):
 
 def test_run_all_runs_renders_and_indexes(tmp_path, monkeypatch, capsys):
     ds = make_toy_dataset()
-    fake = types.ModuleType("workbench.data.sources")
-    fake.load_dataset = lambda config, store=None: ds
-    monkeypatch.setitem(sys.modules, "workbench.data.sources", fake)
+    import workbench.study as study
+
+    monkeypatch.setattr(study, "load_dataset", lambda config, store=None: ds)
     paths = []
     for name in ("one", "two"):
         p = tmp_path / f"{name}.yaml"
@@ -299,9 +307,13 @@ def test_header_warns_about_simulated_data_and_shows_notes(toy_run):
 
 def test_simulated_banner_on_the_page(toy_run, monkeypatch):
     cfg, ds, _, tmp_path = toy_run
-    sim = dataclasses.replace(ds, simulated=True)
+    run_study(cfg, registry=REGISTRY, workdir=tmp_path / "wb", dataset=dataclasses.replace(ds, simulated=True, fingerprint="simulated-" + ds.fingerprint))
+    latest = tmp_path / "wb" / "runs" / "toy" / "latest.json"
+    manifest = json.loads(latest.read_text())
+    manifest["data"]["simulated"] = False
+    latest.write_text(json.dumps(manifest))
     # the manifest says not simulated; the dataset says simulated: either one is enough to warn
-    text = render(cfg, sim, tmp_path).path.read_text()
+    text = render(cfg, ds, tmp_path).path.read_text()
     assert 'class="wb-banner simulated"' in text
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from tests.conftest import make_toy_dataset
 from tests.stages.test_nested_estimate import SMALL, _config
-from workbench.engine.runner import run_study
+from workbench.study import run_study
 from workbench.report.build import build_study_report
 from workbench.report.summary import INDEX_COLUMNS, _worst_cell, index_columns, run_summary, summary_text
 
@@ -49,7 +49,7 @@ def test_run_summary_headlines_the_nested_figure(toy_run):
 @pytest.mark.slow
 def test_report_opens_with_the_answer_and_writes_summary_json(toy_run, tmp_path):
     cfg, ds, wd, _ = toy_run
-    report = build_study_report(cfg, tmp_path / "reports", wd, dataset=ds, strict=True)
+    report = build_study_report(cfg, tmp_path / "reports", wd, strict=True)
     assert report.sections[0].id == "summary" and report.sections[1].id == "overview"
     ids = [s.id for s in report.sections]
     assert "nested_estimate" in ids

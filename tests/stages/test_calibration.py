@@ -5,10 +5,10 @@ from __future__ import annotations
 import pytest
 
 from tests.conftest import make_toy_context
-from workbench.config import parse_study
+from workbench.study import parse_study
 from workbench.data.sources import load_dataset
 from workbench.errors import ConfigError
-from workbench.sim.calibration import calibration_table
+from workbench.evaluation.calibration import calibration_table
 from workbench.stages.calibration import STAGE
 
 

@@ -7,10 +7,10 @@ import pandas as pd
 import pytest
 
 from tests.conftest import make_toy_dataset
-from workbench.config import parse_study
+from workbench.study import parse_study
 from workbench.data.dataset import Dataset
 from workbench.engine.fingerprint import hash_frame
-from workbench.engine.runner import run_study
+from workbench.study import run_study
 from workbench.engine.store import ResultStore
 
 

@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from workbench.config import SplitConfig, parse_study
+from workbench.config import SplitConfig
+from workbench.study import parse_study
 from workbench.data.dataset import Dataset
 from workbench.data.splits import make_splits
 from workbench.engine.context import RunContext
@@ -170,7 +171,7 @@ def test_pipeline_file_end_to_end_on_a_reduced_configuration(tmp_path):
 
     import yaml
 
-    from workbench.engine.runner import run_study
+    from workbench.study import run_study
     from workbench.stages import REGISTRY
 
     root = tmp_path / "logs"

@@ -9,7 +9,7 @@ import optuna
 import pytest
 
 from tests.conftest import make_toy_context
-from workbench.config import parse_study
+from workbench.study import parse_study
 from workbench.errors import ConfigError
 from workbench.evaluation import ModelSpec, cross_validate
 from workbench.stages.tuning import STAGE, SearchFamily, TuningParams, run_search

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from workbench.config_errors import did_you_mean
 from workbench.data.arff import read_arff_text
 from workbench.errors import DataError
 
@@ -157,8 +158,6 @@ def inspect_table(path: Path, *, target: str | None = None, task: str | None = N
         texts = [c for c in names if columns[c] == "text"]
         target = candidates[0] if candidates else (texts[-1] if texts else names[-1])
     elif target not in columns:
-        from workbench.config import did_you_mean
-
         raise DataError(f"--target {target!r} is not a column" + did_you_mean(target, names)
                         + f" Columns: {', '.join(names)}", source=str(path))
     y = frame[target]

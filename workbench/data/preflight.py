@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from workbench.config import did_you_mean
+from workbench.config_errors import did_you_mean
 from workbench.data.inspect import class_order, inspect_runs, read_sample
 from workbench.data.sources import resolve_path
 from workbench.errors import DataError

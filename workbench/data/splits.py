@@ -160,6 +160,30 @@ def _block_kfold(y: np.ndarray, groups: np.ndarray, config, seed: int, stratify:
     return out
 
 
+def group_labels(config, frame) -> np.ndarray | None:
+    """The run labels the split config groups by: ``frame[config.group]``, or None when absent.
+
+    The one place the group column of a study's splits is read (runner, validation, report).
+    """
+    group = getattr(config, "group", None)
+    return frame[group].to_numpy() if group and group in frame else None
+
+
+def study_splits(config, dataset, *, seed: int) -> Splits:
+    """The study's shared folds, made once per study from its split config and seed.
+
+    Parameters
+    ----------
+    config
+        The study's :class:`~workbench.config.SplitConfig` (``study.splits``).
+    dataset
+        The study's :class:`~workbench.data.dataset.Dataset` (labels, task, the group column).
+    seed
+        The study seed.
+    """
+    return make_splits(config, dataset.y, seed=seed, groups=group_labels(config, dataset.frame), task=dataset.task)
+
+
 def make_splits(
     config,
     y: np.ndarray,

@@ -1,21 +1,26 @@
-"""Deploying the chosen model: a verified artefact, batch prediction, and the CLI commands.
+"""Deploying the chosen model, one wing without a circle.
 
-``export_model`` / ``load_model`` (:mod:`workbench.deploy.artefact`) write and verify the ``.wbm``
-artefact; :class:`DeployedModel` (:mod:`workbench.deploy.predict`) predicts feature tables and raw
-runs; the online estimator is :class:`workbench.online.OnlineSlipEstimator`.
+- :mod:`~workbench.deploy.schema`: the feature recipe and the input/output schema of a model;
+- :mod:`~workbench.deploy.model`: :class:`DeployedModel`, predicting feature tables and raw runs;
+- :mod:`~workbench.deploy.artefact`: the ``.wbm`` model file (``export_model`` / ``load_model``);
+- :mod:`~workbench.deploy.fast_path`: the per-sample path (:func:`compile_row_predictor`);
+- :mod:`~workbench.deploy.online`: :class:`OnlineSlipEstimator`, the streaming estimator;
+- ``commands``, ``window_stream``, ``onnx_export``, ``seal``: the CLI side.
+
+Imports point one way: schema <- model <- artefact; model <- fast_path <- online.
 """
 
 from workbench.deploy.artefact import (
-    FeatureRecipeSpec,
-    ModelSchema,
     export_decision,
     export_model,
     file_sha256,
     load_model,
     read_manifest,
-    recipe_from_feature_recipe,
 )
-from workbench.deploy.predict import DeployedModel, compile_row_predictor, gaussian_class_probabilities
+from workbench.deploy.fast_path import compile_row_predictor
+from workbench.deploy.model import DeployedModel
+from workbench.deploy.schema import FeatureRecipeSpec, ModelSchema, recipe_from_feature_recipe
+from workbench.stats.gaussian import gaussian_class_probabilities
 
 __all__ = [
     "DeployedModel",

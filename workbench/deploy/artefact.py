@@ -54,22 +54,24 @@ import io
 import json
 import zipfile
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import pandas as pd
+from sklearn.base import is_regressor
 
 from workbench.deploy import seal
 from workbench.deploy.manifest_check import check_agrees
+from workbench.deploy.model import DeployedModel
+from workbench.deploy.schema import FeatureRecipeSpec, recipe_from_feature_recipe
 from workbench.deploy.seal import resolve_key
 from workbench.engine.atomic import write_atomic
+from workbench.engine.fingerprint import library_versions
 from workbench.errors import ArtefactError
-
-if TYPE_CHECKING:
-    from workbench.deploy.predict import DeployedModel
+from workbench.estimators.introspection import final_step, is_gp
+from workbench.evaluation.models import model_input
 
 FORMAT = "workbench-model"
 FORMAT_VERSION = 1
@@ -87,98 +89,6 @@ ALLOWED_TYPES: frozenset[str] = frozenset({
     "aeon.transformations.collection.convolution_based._minirocket.MiniRocket",
     "aeon.transformations.collection.convolution_based._multirocket.MultiRocket",
 })
-
-
-# --------------------------------------------------------------------------- recipe and schema
-
-
-@dataclass(frozen=True)
-class FeatureRecipeSpec:
-    """How raw 100 Hz streams become the model's features (paper 000 eqs. 23-26).
-
-    Attributes
-    ----------
-    n_window : int
-        Trailing window N_w of the sliding variances, in samples.
-    abs_torque : bool
-        Whether ``torque_abs = |T|`` is computed.
-    variance_signals : tuple of str
-        Raw columns whose population variance over the window is computed.
-    names : dict
-        Batch column name (``accel_x_var``, ``torque_abs``) -> feature name in the model's table
-        (``var_accel_x``); names not listed are kept as they are.
-    fs : float
-        Sampling rate the window was designed for (Hz).
-    """
-
-    n_window: int
-    abs_torque: bool
-    variance_signals: tuple[str, ...]
-    names: dict[str, str] = field(default_factory=dict)
-    fs: float = 100.0
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> FeatureRecipeSpec:
-        try:
-            return cls(n_window=int(d["n_window"]), abs_torque=bool(d["abs_torque"]),
-                       variance_signals=tuple(str(s) for s in d["variance_signals"]),
-                       names={str(k): str(v) for k, v in dict(d.get("names") or {}).items()},
-                       fs=float(d.get("fs", 100.0)))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ArtefactError(f"feature recipe must have n_window, abs_torque, variance_signals (and optional names, "
-                                f"fs); got {dict(d)!r} ({exc})", location="recipe") from None
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"n_window": self.n_window, "abs_torque": self.abs_torque,
-                "variance_signals": list(self.variance_signals), "names": dict(self.names), "fs": self.fs}
-
-    def batch_names(self) -> list[str]:
-        """Column names :func:`~workbench.data.features.build_feature_table` produces, in its order."""
-        return (["torque_abs"] if self.abs_torque else []) + [f"{c}_var" for c in self.variance_signals]
-
-    def feature_name(self, batch_name: str) -> str:
-        return self.names.get(batch_name, batch_name)
-
-    def raw_columns(self) -> tuple[str, ...]:
-        """Raw signal columns the recipe reads, in the order the online estimator expects them."""
-        return (("torque",) if self.abs_torque else ()) + tuple(self.variance_signals)
-
-
-def recipe_from_feature_recipe(recipe) -> dict[str, Any]:
-    """The artefact recipe dict of a study's ``data.features`` (:class:`workbench.config.FeatureRecipe`).
-
-    Mirrors :func:`workbench.data.sources.simulated_single_wheel`: ``var_<col>`` is the sliding
-    variance of raw column ``<col>`` (batch name ``<col>_var``), ``torque_abs`` is ``|T|``.
-    """
-    signals = [f.removeprefix("var_") for f in recipe.features if f.startswith("var_")]
-    return {"n_window": int(recipe.variance_window), "abs_torque": "torque_abs" in recipe.features,
-            "variance_signals": signals, "names": {f"{s}_var": f"var_{s}" for s in signals}, "fs": 100.0}
-
-
-@dataclass(frozen=True)
-class ModelSchema:
-    """What a deployed model reads and writes.
-
-    Attributes
-    ----------
-    features : tuple of str
-        Feature columns of a feature table, in the estimator's order.
-    raw_columns : tuple of str or None
-        Raw columns a raw run needs (None when the model was trained on a user's feature table
-        without a recipe); the online estimator's array column order.
-    n_window : int or None
-        Samples before the first estimate of a run.
-    outputs : tuple of str
-        Columns :meth:`DeployedModel.predict_table` writes.
-    """
-
-    features: tuple[str, ...]
-    raw_columns: tuple[str, ...] | None
-    n_window: int | None
-    outputs: tuple[str, ...]
-
-
-# --------------------------------------------------------------------------- export
 
 
 def _json_default(value: Any) -> Any:
@@ -236,10 +146,6 @@ def _check_types(types: Sequence[str], source: str) -> list[str]:
 
 def estimator_kind(estimator: Any) -> str:
     """``"gpr"``, ``"regressor"``, ``"discretised"`` (regressor wrapped as a classifier) or ``"classifier"``."""
-    from sklearn.base import is_regressor
-
-    from workbench.deploy.predict import final_step, is_gp
-
     last = final_step(estimator)
     if type(last).__name__ == "DiscretisedRegressor":
         return "discretised"
@@ -298,7 +204,6 @@ def export_model(
     """
     import skops.io as sio
 
-    from workbench.engine.fingerprint import library_versions
 
     path = Path(path)
     if not path.suffix:
@@ -480,19 +385,7 @@ def load_model(path: str | Path, key_file: str | Path | None = None) -> Deployed
         raise ArtefactError(f"{PAYLOAD} could not be loaded ({type(exc).__name__}: {exc})",
                             source=str(path)) from None
     check_agrees(manifest, estimator, str(path), kind=estimator_kind(estimator))
-    from workbench.deploy.predict import DeployedModel
-
     return DeployedModel(estimator=estimator, manifest=manifest, source=str(path), file_sha256=digest)
-
-
-def __getattr__(name: str):
-    # DeployedModel lives in predict.py (it needs the prediction code); re-exported here lazily
-    # so ``from workbench.deploy.artefact import DeployedModel`` works without an import cycle.
-    if name == "DeployedModel":
-        from workbench.deploy.predict import DeployedModel
-
-        return DeployedModel
-    raise AttributeError(name)
 
 
 # --------------------------------------------------------------------------- from a study
@@ -510,8 +403,6 @@ def export_decision(path: str | Path, decision: Any, dataset: Any, *, config: An
     recipe = None
     data = getattr(config, "data", None)
     features = tuple(decision.features)
-    from workbench.evaluation.models import model_input
-
     if model_input(decision.spec) != "features" and getattr(dataset, "windows", None) is not None:
         # A raw-window model reads [features | window]: its window columns are named <channel>@<k>
         # (workbench.deploy.window_stream reads the layout back); it has no variance recipe.

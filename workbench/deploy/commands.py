@@ -5,7 +5,7 @@
     schema) or a raw run log (CSV / Parquet with the recipe's raw columns: torque, accel_x, ...).
     The kind is detected from the columns unless ``--raw`` / ``--table`` says it.
 ``stream MODEL --input FILE [--output FILE]``
-    Replays a raw run log sample by sample through :class:`workbench.online.OnlineSlipEstimator`
+    Replays a raw run log sample by sample through :class:`workbench.deploy.online.OnlineSlipEstimator`
     and writes the estimates with the per-sample latency.
 
 Output: CSV (or Parquet for a ``.parquet`` / ``.pq`` name); without ``--output``, CSV on stdout.
@@ -150,8 +150,8 @@ def replay(model, runs: pd.DataFrame) -> pd.DataFrame:
     Columns: ``run``/``t`` when logged, ``index`` (sample within its run), the outputs of the
     model's schema, and ``latency_us`` (update + prediction of that sample).
     """
+    from workbench.deploy.online import OnlineSlipEstimator
     from workbench.deploy.window_stream import OnlineWindowEstimator
-    from workbench.online import OnlineSlipEstimator
 
     est = OnlineSlipEstimator(model) if model.recipe is not None else OnlineWindowEstimator(model)
     cols = list(est.columns)

@@ -60,8 +60,8 @@ from sklearn.ensemble import (
 from sklearn.pipeline import Pipeline
 from sklearn.tree import DecisionTreeClassifier, DecisionTreeRegressor
 
-from workbench.deploy.predict import final_step
 from workbench.errors import UserError, WorkbenchError
+from workbench.estimators.introspection import final_step
 from workbench.evaluation.models import model_label
 
 __all__ = ["PROBA_TOLERANCE", "VALUE_TOLERANCE", "OnnxParityError", "check_parity", "export_onnx", "onnx_session", "to_onnx"]

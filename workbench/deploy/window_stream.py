@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from workbench.deploy.online import Estimate
 from workbench.errors import ArtefactError, DataError
 
 
@@ -37,6 +38,7 @@ def compile_window_predictor(model):
     from sklearn.pipeline import Pipeline
     from sklearn.preprocessing import StandardScaler
 
+    # lazy: start-up time (workbench.estimators.rocket imports aeon, ~1 s)
     from workbench.estimators.rocket import ChannelScaler, RocketTransform
 
     est = model.estimator
@@ -163,9 +165,7 @@ class OnlineWindowEstimator:
         return values
 
     def update(self, sample: Mapping[str, Any] | Sequence[float] | np.ndarray):
-        """Add one sample; the :class:`~workbench.online.Estimate` for it once the window is full, else None."""
-        from workbench.online import Estimate
-
+        """Add one sample; the :class:`~workbench.deploy.online.Estimate` for it once the window is full, else None."""
         values = self._values(sample)
         W, i = self.n_window, self.index
         pos = i % W

@@ -4,26 +4,28 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from workbench.engine.executor import Executor, SerialExecutor
 from workbench.engine.progress import Progress
 
-if TYPE_CHECKING:
-    from workbench.config import StudyConfig
-    from workbench.data.dataset import Dataset
-    from workbench.data.splits import Splits
-
 
 @dataclass(frozen=True)
 class RunContext:
-    """Frozen bundle: config, dataset, the shared folds, seed source, store root, executor, progress."""
+    """Frozen bundle: config, dataset, the shared folds, seed source, store root, executor, progress.
 
-    config: StudyConfig
-    dataset: Dataset
-    splits: Splits
+    The engine is domain-free: ``config`` is the study's configuration
+    (:class:`workbench.config.StudyConfig`), ``dataset`` its
+    :class:`~workbench.data.dataset.Dataset` and ``splits`` its
+    :class:`~workbench.data.splits.Splits`; stages annotate ``ctx`` with
+    :data:`workbench.stages.StageContext`, which names those types.
+    """
+
+    config: Any
+    dataset: Any
+    splits: Any
     seed: int
     executor: Executor = field(default_factory=SerialExecutor)
     progress: Progress = field(default_factory=Progress)

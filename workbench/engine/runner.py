@@ -1,4 +1,9 @@
-"""The staged runner: validate the graph, load data once, make the folds once, run stages in order.
+"""The staged runner: order the stage graph, then run (or load from the store) each stage in order.
+
+Domain-free: the runner is handed the stage registry, the dataset and the shared splits
+(:class:`workbench.study.Study` loads the one and makes the other); it reads only their
+``fingerprint``. The study settings it reads (``name``, ``seed``, ``stages``, ``executor``,
+``optuna.storage``, ``source_path``) are duck-typed (:class:`StudySettings`).
 
 Cache key of a stage = SHA-256 of (stage name, stage version, the stage's own code fingerprint
 (its module and every workbench module it imports, transitively), the data files it declares it
@@ -18,10 +23,9 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
-from workbench.config import StudyConfig, _closest
-from workbench.data.splits import make_splits
+from workbench.config_errors import _closest
 from workbench.engine.atomic import write_atomic
 from workbench.engine.connections import open_optuna_storage
 from workbench.engine.context import RunContext
@@ -32,6 +36,21 @@ from workbench.engine.progress import Progress
 from workbench.engine.stage import StageSpec
 from workbench.engine.store import ResultStore
 from workbench.errors import ConfigError
+
+
+class StudySettings(Protocol):
+    """What the runner reads of a study's configuration (``workbench.config.StudyConfig`` has it)."""
+
+    name: str
+    seed: int
+    stages: Mapping[str, Any]
+    source_path: str | None
+
+
+class Fingerprinted(Protocol):
+    """A dataset or a split: the runner only needs its content hash (part of every cache key)."""
+
+    fingerprint: str
 
 
 @dataclass
@@ -58,7 +77,7 @@ def default_workdir() -> Path:
     return Path(os.environ.get("WORKBENCH_HOME", ".workbench"))
 
 
-def stage_order(config: StudyConfig, registry: Mapping[str, StageSpec], source: str) -> list[str]:
+def stage_order(config: StudySettings, registry: Mapping[str, StageSpec], source: str) -> list[str]:
     """Topological order of the study's stages; errors for missing or circular dependencies."""
     enabled = list(config.stages)
     graph: dict[str, set[str]] = {}
@@ -81,7 +100,7 @@ def stage_order(config: StudyConfig, registry: Mapping[str, StageSpec], source: 
         raise ConfigError(f"stages form a cycle: {cycle}", source=source) from None
 
 
-def _with_upstream(selected: list[str], config: StudyConfig, registry: Mapping[str, StageSpec]) -> set[str]:
+def _with_upstream(selected: list[str], config: StudySettings, registry: Mapping[str, StageSpec]) -> set[str]:
     needed: set[str] = set()
     todo = list(selected)
     while todo:
@@ -94,7 +113,7 @@ def _with_upstream(selected: list[str], config: StudyConfig, registry: Mapping[s
 
 
 def stage_keys(
-    config: StudyConfig, order: list[str], registry: Mapping[str, StageSpec], data_fp: str, split_fp: str
+    config: StudySettings, order: list[str], registry: Mapping[str, StageSpec], data_fp: str, split_fp: str
 ) -> dict[str, str]:
     """Cache key of every stage (see module docstring)."""
     # The package-wide source fingerprint is replaced by each stage's own code closure.
@@ -124,33 +143,17 @@ def _stage_code(spec: StageSpec) -> str:
     return code_fingerprint(spec.fn.__module__, source)
 
 
-def run_study(
-    config: StudyConfig,
-    *,
-    registry: Mapping[str, StageSpec] | None = None,
-    only: list[str] | None = None,
-    force: bool = False,
-    workdir: str | Path | None = None,
-    progress: Progress | None = None,
-    dataset: Any = None,
-) -> RunOutcome:
-    """Run a study: every enabled stage (or ``only`` those and their upstream), cached.
+def plan_stages(
+    config: StudySettings, registry: Mapping[str, StageSpec], only: list[str] | None = None
+) -> tuple[list[str], set[str]]:
+    """The stages to visit in order (``only`` those and their upstream) and the selected ones.
 
-    Parameters
-    ----------
-    only
-        Stage names to run (their upstream stages are loaded from the cache or run too).
-    force
-        Recompute the selected stages even when their results are cached.
-    dataset
-        A ready :class:`~workbench.data.dataset.Dataset` (tests); by default it is loaded from
-        the study's data source.
+    Raises
+    ------
+    ConfigError
+        A missing or circular dependency, or an ``only`` name the study does not enable.
     """
-    if registry is None:
-        from workbench.stages import REGISTRY as registry  # noqa: N811
     source = config.source_path or config.name
-    workdir = Path(workdir) if workdir is not None else default_workdir()
-    progress = progress or Progress()
     order = stage_order(config, registry, source)
     if only:
         unknown = [s for s in only if s not in config.stages]
@@ -164,7 +167,43 @@ def run_study(
             )
     selected = set(only) if only else set(order)
     needed = _with_upstream(sorted(selected), config, registry)
-    order = [s for s in order if s in needed]
+    return [s for s in order if s in needed], selected
+
+
+def run_stages(
+    config: StudySettings,
+    registry: Mapping[str, StageSpec],
+    dataset: Fingerprinted,
+    splits: Fingerprinted,
+    *,
+    only: list[str] | None = None,
+    force: bool = False,
+    workdir: str | Path | None = None,
+    progress: Progress | None = None,
+    describe: Mapping[str, Any] | None = None,
+) -> RunOutcome:
+    """Run a study's stages: every enabled stage (or ``only`` those and their upstream), cached.
+
+    Parameters
+    ----------
+    config
+        The study settings (:class:`StudySettings`).
+    registry
+        Stage name -> :class:`~workbench.engine.stage.StageSpec`.
+    dataset, splits
+        The study's dataset and shared folds, handed to every stage through the context.
+    only
+        Stage names to run (their upstream stages are loaded from the cache or run too).
+    force
+        Recompute the selected stages even when their results are cached.
+    describe
+        Extra manifest entries (the study's data and split description, store keys of its
+        dataset and folds) written beside the engine's own.
+    """
+    source = config.source_path or config.name
+    workdir = Path(workdir) if workdir is not None else default_workdir()
+    progress = progress or Progress()
+    order, selected = plan_stages(config, registry, only)
 
     if config.optuna.storage:
         open_optuna_storage(config.optuna.storage, source=source)
@@ -175,23 +214,12 @@ def run_study(
     # result computed under an interrupt is stored (engine/interrupt.py).
     with InterruptGuard() as guard:
         return _run(config, registry, order, selected, force, workdir, CheckingProgress(progress, guard), dataset,
-                    store, guard, t_start)
+                    splits, store, guard, t_start, dict(describe or {}))
 
 
-def _run(config, registry, order, selected, force, workdir, progress, dataset, store, guard, t_start) -> RunOutcome:
-    """The body of :func:`run_study` (under its interrupt guard)."""
-    if dataset is None:
-        from workbench.data.sources import load_dataset
-
-        with progress.task("load data", total=None):
-            dataset = load_dataset(config, store=store)
-    splits = make_splits(
-        config.splits,
-        dataset.y,
-        seed=config.seed,
-        groups=dataset.frame[config.splits.group].to_numpy() if config.splits.group in dataset.frame else None,
-        task=dataset.task,
-    )
+def _run(config, registry, order, selected, force, workdir, progress, dataset, splits, store, guard, t_start,
+         describe) -> RunOutcome:
+    """The body of :func:`run_stages` (under its interrupt guard)."""
     keys = stage_keys(config, order, registry, dataset.fingerprint, splits.fingerprint)
 
     results: dict[str, Any] = {}
@@ -243,16 +271,7 @@ def _run(config, registry, order, selected, force, workdir, progress, dataset, s
         "seed": config.seed,
         "libraries": library_versions(),
         "python": platform.python_version(),
-        "data": {
-            "fingerprint": dataset.fingerprint,
-            "source": dataset.source,
-            "simulated": dataset.simulated,
-            "rows": dataset.n_rows,
-            "features": list(dataset.features),
-            "classes": list(dataset.classes) if dataset.classes else None,
-            "notes": list(dataset.notes),
-        },
-        "splits": {"protocol": splits.protocol, "folds": len(splits.folds), "fingerprint": splits.fingerprint},
+        **describe,
         "stages": [
             {"name": r.name, "key": r.key, "cache_hit": r.cache_hit, "seconds": round(r.seconds, 4)} for r in records
         ],
@@ -277,6 +296,7 @@ def write_manifest(workdir: Path, study: str, manifest: dict[str, Any]) -> Path:
 
 
 def load_latest_manifest(workdir: Path, study: str) -> dict[str, Any] | None:
+    """The manifest of the study's latest run, or None (no run, or an unreadable file)."""
     path = workdir / "runs" / study / "latest.json"
     try:
         return json.loads(path.read_text())

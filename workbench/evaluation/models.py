@@ -38,7 +38,7 @@ from sklearn.preprocessing import MinMaxScaler, StandardScaler
 from sklearn.svm import SVC, SVR
 from sklearn.tree import DecisionTreeClassifier, DecisionTreeRegressor
 
-from workbench.config import did_you_mean
+from workbench.config_errors import did_you_mean
 from workbench.errors import ConfigError
 
 

@@ -2,9 +2,9 @@
 
 A report is rendered from the results of the study's latest run (its manifest in
 ``.workbench/runs/<study>/latest.json`` names each stage's cache key); nothing is fitted here.
-The dataset is loaded through the cached data source and the shared folds are remade (cheap and
-deterministic); both are checked against the manifest's fingerprints, so a report never pairs
-results with data or folds they were not computed on.
+The dataset and the shared folds are the ones the run stored (keys in the manifest, read back by
+:meth:`workbench.study.Study.reopen`): the data source is not read and no fold is remade, so a
+report never pairs results with data or folds they were not computed on.
 
 Each stage's section comes from ``workbench/report/sections/<stage>.py``; stages the run did
 not include have no section. A section that is missing or fails shows a visible error block in
@@ -37,6 +37,7 @@ from workbench.report.summary import (
     index_verdict,
     summary_section,
 )
+from workbench.study import Study, load_study, run_study
 
 log = logging.getLogger(__name__)
 
@@ -107,57 +108,9 @@ def _study_file(config: Any) -> str:
 # --------------------------------------------------------------------------- loading the cached run
 
 
-def _load_run(config: Any, workdir: Path, dataset: Any) -> tuple[dict[str, Any], dict[str, Any], Any, Any]:
-    """Manifest, results by stage, dataset and splits of the study's latest cached run."""
-    from workbench.data.splits import make_splits
-    from workbench.engine.runner import load_latest_manifest
-    from workbench.engine.store import ResultStore
-
-    rerun = f"run `workbench run {_study_file(config)}` first"
-    manifest = load_latest_manifest(workdir, config.name)
-    if not manifest or not isinstance(manifest.get("stages"), list):
-        raise UserError(f"no cached run of study '{config.name}' under {workdir}: {rerun}")
-    store = ResultStore(workdir / "cache")
-    results: dict[str, Any] = {}
-    for rec in manifest["stages"]:
-        try:
-            results[rec["name"]] = store.get(rec["key"])
-        except (KeyError, TypeError):
-            raise UserError(
-                f"the cached result of stage '{rec.get('name')}' of study '{config.name}' is missing "
-                f"(was the cache cleared?): {rerun.replace('first', 'again')}"
-            ) from None
-
-    if dataset is None:
-        try:
-            from workbench.data.sources import load_dataset
-
-            dataset = load_dataset(config, store=store)
-        except UserError as exc:
-            raise UserError(f"could not load the data of study '{config.name}' for its report: {exc}") from exc
-        except Exception as exc:  # a report must say what failed, not show a traceback
-            raise UserError(
-                f"could not load the data of study '{config.name}' for its report "
-                f"({type(exc).__name__}: {exc}); {rerun}"
-            ) from exc
-    data_fp = (manifest.get("data") or {}).get("fingerprint")
-    if data_fp and data_fp != dataset.fingerprint:
-        raise UserError(
-            f"the data of study '{config.name}' changed since its last run (data hash {data_fp[:12]} in the "
-            f"manifest, {dataset.fingerprint[:12]} now): {rerun.replace('first', 'again')}"
-        )
-    try:
-        groups = dataset.frame[config.splits.group].to_numpy() if config.splits.group in dataset.frame else None
-        splits = make_splits(config.splits, dataset.y, seed=config.seed, groups=groups, task=dataset.task)
-    except UserError as exc:
-        raise UserError(f"could not remake the folds of study '{config.name}': {exc}") from exc
-    split_fp = (manifest.get("splits") or {}).get("fingerprint")
-    if split_fp and split_fp != splits.fingerprint:
-        raise UserError(
-            f"the split settings or seed of study '{config.name}' changed since its last run: "
-            f"{rerun.replace('first', 'again')}"
-        )
-    return manifest, results, dataset, splits
+def _load_run(config: Any, workdir: Path) -> Any:
+    """The study's latest run read back from the store (no data loaded, no fold remade)."""
+    return Study(config, workdir=workdir).reopen()
 
 
 # --------------------------------------------------------------------------- sections
@@ -253,19 +206,24 @@ def build_study_report(
     out_root: str | Path = Path("reports"),
     workdir: str | Path | None = None,
     *,
-    dataset: Any = None,
     sections: Mapping[str, SectionFn] | None = None,
     strict: bool = False,
     update_index: bool = True,
 ) -> StudyReport:
-    """Render ``out_root/<study>/index.html`` from the cached run; see :func:`render_study_report`."""
+    """Render ``out_root/<study>/index.html`` from the cached run; see :func:`render_study_report`.
+
+    The page is rendered from the reopened study (:meth:`workbench.study.Study.reopen`): the
+    manifest, the stage results, and the dataset and folds the run stored — the data source is
+    not read and no fold is remade.
+    """
     from workbench.engine.runner import default_workdir
 
     out_root = Path(out_root)
     folder = study_folder(out_root, config.name)  # before any work: refuse a bad name early
     workdir = Path(workdir) if workdir is not None else default_workdir()
-    manifest, results, dataset, splits = _load_run(config, workdir, dataset)
-    rc = ReportContext(config=config, dataset=dataset, splits=splits, manifest=manifest, results=results)
+    run = _load_run(config, workdir)
+    manifest = run.manifest
+    rc = ReportContext(config=config, dataset=run.dataset, splits=run.splits, manifest=manifest, results=run.results)
     page_sections, by_stage = build_sections(manifest, rc, sections=sections, strict=strict)
     answer = build_summary(rc, links=answer_links(config, folder, workdir))
     page_sections.insert(0, summary_section(answer))  # the answer first (the "summary" section opens by default)
@@ -324,7 +282,6 @@ def render_study_report(
     out_root: str | Path = Path("reports"),
     workdir: str | Path | None = None,
     *,
-    dataset: Any = None,
     sections: Mapping[str, SectionFn] | None = None,
     strict: bool = False,
     update_index: bool = True,
@@ -340,8 +297,6 @@ def render_study_report(
     workdir
         The workbench folder holding ``runs/`` and ``cache/`` (default ``$WORKBENCH_HOME`` or
         ``.workbench``).
-    dataset
-        A ready dataset (tests); by default loaded through the study's (cached) data source.
     sections
         Stage name (or ``"header"``) -> section function, overriding
         ``workbench.report.sections.<stage>.info`` (tests).
@@ -358,10 +313,9 @@ def render_study_report(
     Raises
     ------
     UserError
-        No cached run, a cached result or the data missing, data or folds changed since the run,
-        or a study name that does not make a folder inside ``out_root``.
+        No cached run, a cached result or the run's stored data or folds missing, or a study name that does not make a folder inside ``out_root``.
     """
-    return build_study_report(config, out_root, workdir, dataset=dataset, sections=sections, strict=strict,
+    return build_study_report(config, out_root, workdir, sections=sections, strict=strict,
                               update_index=update_index).path
 
 
@@ -419,8 +373,6 @@ def run_all(
     the ones that succeeded, and a :class:`UserError` naming the failed studies is raised at the
     end. A malformed study file stops everything at once (it is a mistake in the repository).
     """
-    from workbench.config import load_study
-    from workbench.engine.runner import run_study
 
     out_root = Path(out_root)
     entries: list[IndexEntry] = []

@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 from scipy.signal import savgol_filter
 
-from workbench.config import did_you_mean
+from workbench.config_errors import did_you_mean
 from workbench.errors import ConfigError
 from workbench.sim.terramechanics import ForceTable, Wheel, get_soil
 

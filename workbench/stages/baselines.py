@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 from pydantic import Field, field_validator, model_validator
 
-from workbench.config import did_you_mean
+from workbench.config_errors import did_you_mean
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import (

@@ -1,6 +1,6 @@
 """Stage ``calibration``: the simulated dataset side by side with what papers 000/001 report.
 
-Computed by the run on the study's own dataset with :func:`workbench.sim.calibration.calibration_table`
+Computed by the run on the study's own dataset with :func:`workbench.evaluation.calibration.calibration_table`
 (class balance, distribution shapes, Weka-style Pearson merits, OneR / tree / MLP accuracy on a
 70/30 hold-out, torque-only vs all-features MAE); the paper side comes from the shipped
 ``data/calibration/paper_figures.csv`` (each figure with its source). Only meaningful for the
@@ -15,7 +15,7 @@ import pandas as pd
 
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
-from workbench.sim.calibration import PAPER_FIGURES, calibration_table
+from workbench.evaluation.calibration import PAPER_FIGURES, calibration_table
 
 #: study feature name -> the calibration module's name for it
 _NAMES = {"torque_abs": "torque_abs", "var_accel_x": "accel_x_var", "var_gyro_y": "gyro_y_var",

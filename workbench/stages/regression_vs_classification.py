@@ -74,6 +74,7 @@ from workbench.stats import (
     mcnemar_test,
     regression_scores,
 )
+from workbench.stats.gaussian import gaussian_class_probabilities
 from workbench.stats.metrics import UNDEFINED_KAPPA
 from workbench.stats.significance_rule import is_significant
 
@@ -100,20 +101,8 @@ def mean_nlpd(y: np.ndarray, mu: np.ndarray, sigma: np.ndarray) -> float:
 
 
 def class_probabilities(mu: np.ndarray, sigma: np.ndarray, edges: tuple[float, ...]) -> np.ndarray:
-    """``P[i, c] = Phi((hi_c - mu_i) / sigma_i) - Phi((lo_c - mu_i) / sigma_i)``; the outer edges are +/-inf.
-
-    Rows sum to one. A zero ``sigma`` gives the indicator of the class ``mu`` falls in (lower
-    edge inclusive, as :func:`workbench.estimators.discretise`).
-    """
-    mu = np.asarray(mu, float)[:, None]
-    sigma = np.asarray(sigma, float)[:, None]
-    cuts = np.concatenate([[-np.inf], np.asarray(edges, float), [np.inf]])[None, :]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = (cuts - mu) / sigma
-    z = np.where(sigma > 0, z, np.where(cuts > mu, np.inf, -np.inf))  # P(slip < cut), cut > mu
-    z[:, 0], z[:, -1] = -np.inf, np.inf
-    cdf = norm.cdf(z)
-    return np.diff(cdf, axis=1)
+    """``P[i, c] = Phi((hi_c - mu_i) / sigma_i) - Phi((lo_c - mu_i) / sigma_i)``: :func:`workbench.stats.gaussian_class_probabilities`."""
+    return gaussian_class_probabilities(mu, sigma, edges)
 
 
 def reliability_table(prob: np.ndarray, observed: np.ndarray, labels: tuple[str, ...], n_bins: int) -> pd.DataFrame:

@@ -41,7 +41,7 @@ import numpy as np
 import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from workbench.config import did_you_mean
+from workbench.config_errors import did_you_mean
 from workbench.engine.fingerprint import hash_json
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError

@@ -19,6 +19,7 @@ from workbench.stats.comparison_matrix import (
 )
 from workbench.stats.corrected_ttest import TTestResult, corrected_ttest
 from workbench.stats.five_by_two_cv import FiveByTwoResult, five_by_two_f_test, five_by_two_t_test
+from workbench.stats.gaussian import gaussian_class_probabilities
 from workbench.stats.mcnemar import McNemarResult, mcnemar_from_counts, mcnemar_test
 from workbench.stats.metrics import (
     HIGHER_IS_BETTER,
@@ -49,6 +50,7 @@ __all__ = [
     "corrected_ttest",
     "five_by_two_f_test",
     "five_by_two_t_test",
+    "gaussian_class_probabilities",
     "is_significant",
     "kappa_from_confusion",
     "mcnemar_from_counts",

@@ -3,7 +3,7 @@
 :class:`OnlineSlipEstimator` computes the deployed model's features incrementally -- the same
 trailing windows as :func:`workbench.data.features.build_feature_table` (paper 000 eqs. 23-26:
 ``|T|`` of the current sample, population variances over the last ``N_w`` samples) -- and predicts
-through :func:`workbench.deploy.predict.compile_row_predictor`. Once a run has ``N_w`` samples, every
+through :func:`workbench.deploy.fast_path.compile_row_predictor`. Once a run has ``N_w`` samples, every
 new sample yields an :class:`Estimate`; the estimates equal the batch predictions on the same run
 (``tests/test_online.py``: features to 1e-9, classes exactly).
 
@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from workbench.deploy.fast_path import compile_row_predictor
 from workbench.errors import ArtefactError, DataError
 
 
@@ -136,8 +137,6 @@ class OnlineSlipEstimator:
     """
 
     def __init__(self, model) -> None:
-        from workbench.deploy.predict import compile_row_predictor
-
         recipe = model.recipe
         if recipe is None:
             if any("@" in f for f in model.features):

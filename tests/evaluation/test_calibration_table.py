@@ -7,7 +7,7 @@ import pandas as pd
 
 from workbench.data.cleaning import drop_out_of_range_slip
 from workbench.data.features import build_feature_table
-from workbench.sim.calibration import calibration_table, load_paper_figures
+from workbench.evaluation.calibration import calibration_table, load_paper_figures
 from workbench.sim.single_wheel import simulate_runs
 
 

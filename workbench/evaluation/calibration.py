@@ -24,6 +24,8 @@ from sklearn.metrics import cohen_kappa_score, mean_absolute_error
 from sklearn.model_selection import train_test_split
 
 from workbench.errors import DataError
+from workbench.evaluation.models import build_model
+from workbench.selection import pearson_merits
 
 PAPER_FIGURES = Path(__file__).resolve().parents[2] / "data" / "calibration" / "paper_figures.csv"
 FEATURES: tuple[str, ...] = ("torque_abs", "accel_x_var", "gyro_y_var", "accel_z_var")
@@ -44,10 +46,6 @@ def load_paper_figures(path: str | Path = PAPER_FIGURES) -> pd.DataFrame:
 
 def simulator_figures(feature_table: pd.DataFrame, *, seed: int = 0) -> dict[str, float]:
     """Compute the simulator side of every calibration quantity from a (cleaned) feature table."""
-    # Imported here: these modules belong to other parts of the workbench and pull in more deps.
-    from workbench.evaluation.models import build_model
-    from workbench.selection import pearson_merits
-
     missing = sorted((set(FEATURES) | {"slip", "label"}) - set(feature_table.columns))
     if missing:
         raise DataError(f"feature table lacks column(s) {missing}")
