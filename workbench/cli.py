@@ -36,11 +36,12 @@ def _say(args, text: str) -> None:
 def cmd_validate(args) -> int:
     from workbench.engine.connections import check_connections
     from workbench.engine.runner import stage_order
-    from workbench.stages import REGISTRY
-    from workbench.study import load_study
+    from workbench.study import Study
 
-    config = load_study(args.study)
-    order = stage_order(config, REGISTRY, str(args.study))
+    study = Study.open(args.study)
+    config = study.config
+    # the stage graph: dependencies, cycles and the typed edges (engine/contracts.py)
+    order = stage_order(config, study.registry, str(args.study))
     check_connections(config, source=str(args.study))  # fail fast: Dask handshake, Optuna storage opened
     _say(args, f"{args.study}: valid study '{config.name}' with stages: {', '.join(order) or '(none)'}")
     if not getattr(args, "no_data", False):

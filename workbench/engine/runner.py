@@ -29,6 +29,7 @@ from workbench.config_errors import _closest
 from workbench.engine.atomic import write_atomic
 from workbench.engine.connections import open_optuna_storage
 from workbench.engine.context import RunContext
+from workbench.engine.contracts import check_contracts
 from workbench.engine.executor import make_executor
 from workbench.engine.fingerprint import code_fingerprint, files_fingerprint, hash_json, library_versions
 from workbench.engine.interrupt import CheckingProgress, InterruptGuard
@@ -78,7 +79,8 @@ def default_workdir() -> Path:
 
 
 def stage_order(config: StudySettings, registry: Mapping[str, StageSpec], source: str) -> list[str]:
-    """Topological order of the study's stages; errors for missing or circular dependencies."""
+    """Topological order of the study's stages; errors for missing or circular dependencies and for
+    an input whose annotation the upstream's result type does not satisfy (:mod:`~workbench.engine.contracts`)."""
     enabled = list(config.stages)
     graph: dict[str, set[str]] = {}
     for name in enabled:
@@ -94,10 +96,12 @@ def stage_order(config: StudySettings, registry: Mapping[str, StageSpec], source
                 )
         graph[name] = {d for d in spec.inputs if d in config.stages}
     try:
-        return list(graphlib.TopologicalSorter(graph).static_order())
+        order = list(graphlib.TopologicalSorter(graph).static_order())
     except graphlib.CycleError as exc:
         cycle = " -> ".join(exc.args[1])
         raise ConfigError(f"stages form a cycle: {cycle}", source=source) from None
+    check_contracts(order, registry, source=source)  # typed edges, checked at graph build
+    return order
 
 
 def _with_upstream(selected: list[str], config: StudySettings, registry: Mapping[str, StageSpec]) -> set[str]:

@@ -15,7 +15,8 @@ A stage does no I/O of its own; it receives data (``ctx.dataset``) and returns a
 from __future__ import annotations
 
 import inspect
-from collections.abc import Callable
+import typing
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -41,6 +42,10 @@ class StageSpec:
     optional: tuple[str, ...] = field(default=())
     description: str = ""
     reads: tuple[Path, ...] = field(default=())
+    input_types: Mapping[str, Any] = field(default_factory=dict)
+    """Input name -> its annotation (what the stage reads of that upstream; checked at validate)."""
+    result_type: Any = None
+    """The stage function's return annotation (None when undeclared)."""
 
     @property
     def inputs(self) -> tuple[str, ...]:
@@ -60,6 +65,25 @@ def inputs_of(fn: Callable[..., Any]) -> tuple[tuple[str, ...], tuple[str, ...]]
     return tuple(required), tuple(optional)
 
 
+def annotations_of(fn: Callable[..., Any]) -> tuple[dict[str, Any], Any]:
+    """The annotations of a stage function's keyword-only inputs and its return type, resolved.
+
+    Annotations that cannot be resolved (a name imported only for type checking) are left out,
+    so those inputs are not checked.
+    """
+    try:
+        hints = typing.get_type_hints(fn)
+    except Exception:  # noqa: BLE001 - an unresolvable forward reference: check what resolves
+        hints = {}
+        for name, raw in getattr(fn, "__annotations__", {}).items():
+            try:
+                hints[name] = eval(raw, fn.__globals__) if isinstance(raw, str) else raw  # noqa: S307
+            except Exception:  # noqa: BLE001
+                continue
+    kw = [p.name for p in inspect.signature(fn).parameters.values() if p.kind is inspect.Parameter.KEYWORD_ONLY]
+    return {n: hints[n] for n in kw if n in hints}, hints.get("return")
+
+
 def stage(
     name: str, *, version: int, params: type[StageParams], reads: tuple[str | Path, ...] = ()
 ) -> Callable[[Callable[..., Any]], StageSpec]:
@@ -71,6 +95,7 @@ def stage(
 
     def wrap(fn: Callable[..., Any]) -> StageSpec:
         required, optional = inputs_of(fn)
+        input_types, result_type = annotations_of(fn)
         doc = inspect.getdoc(fn) or ""
         return StageSpec(
             name=name,
@@ -81,6 +106,8 @@ def stage(
             optional=optional,
             description=doc.splitlines()[0] if doc else "",
             reads=tuple(Path(p) for p in reads),
+            input_types=input_types,
+            result_type=result_type,
         )
 
     return wrap
