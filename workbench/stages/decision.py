@@ -53,6 +53,7 @@ import pandas as pd
 from numpy.typing import ArrayLike
 from pydantic import Field, field_validator
 
+from workbench.engine.contracts import ScoredModels
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import FoldScores, ModelSpec
@@ -342,7 +343,7 @@ class DecisionResult:
 def _tuned_vs_default(sig: SignificanceResult, tuning: Any) -> pd.DataFrame | None:
     tuned = [lab for lab in sig.labels if sig.source.get(lab) == "tuning" or "(tuned)" in lab]
     if tuning is not None:
-        tuned = [lab for lab in tuned if lab in (getattr(tuning, "scores", None) or {})] or tuned
+        tuned = [lab for lab in tuned if lab in tuning.scores] or tuned
     pairs = sig.primary.pairs
     rows = []
     for lab in tuned:
@@ -360,7 +361,8 @@ def _tuned_vs_default(sig: SignificanceResult, tuning: Any) -> pd.DataFrame | No
 
 
 @stage("decision", version=2, params=DecisionParams)
-def decision(ctx, params: DecisionParams, *, significance: SignificanceResult, tuning=None) -> DecisionResult:
+def decision(ctx, params: DecisionParams, *, significance: SignificanceResult,
+             tuning: ScoredModels | None = None) -> DecisionResult:
     """Simplest model practically equivalent to the best (ROPE; Holm beside it); then the test set, once."""
     sig = significance
     metric = params.metric or sig.metric

@@ -43,6 +43,7 @@ import numpy as np
 import pandas as pd
 from pydantic import Field
 
+from workbench.engine.contracts import ScoredModels
 from workbench.engine.fingerprint import hash_frame
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
@@ -442,8 +443,9 @@ def embedding_comparison(ctx: Any, fs3: FoldScores, params: ErrorAnalysisParams)
 
 
 @stage("error_analysis", version=1, params=ErrorAnalysisParams)
-def error_analysis(ctx, params: ErrorAnalysisParams, *, decision: DecisionResult, significance=None,
-                   baselines=None) -> ErrorAnalysisResult:
+def error_analysis(ctx, params: ErrorAnalysisParams, *, decision: DecisionResult,
+                   significance: ScoredModels | None = None,
+                   baselines: ScoredModels | None = None) -> ErrorAnalysisResult:
     """Confusions, error vs slip, most-misclassified rows, LightSide feature contrasts, embedding class."""
     ds = ctx.dataset
     if ds.task != "classification" or not ds.classes:
@@ -456,7 +458,8 @@ def error_analysis(ctx, params: ErrorAnalysisParams, *, decision: DecisionResult
     notes: list[str] = []
 
     models: dict[str, FoldScores] = {final: fs}
-    others = getattr(significance, "scores", None) or getattr(baselines, "scores", None) or {}
+    others = (significance.scores if significance is not None else None) or (
+        baselines.scores if baselines is not None else None) or {}
     for lab, other in others.items():
         if lab not in models and other.oof is not None:
             models[lab] = other

@@ -37,6 +37,7 @@ from pydantic import Field, field_validator, model_validator
 
 from workbench.config import SplitConfig, did_you_mean
 from workbench.data.splits import Splits, make_splits
+from workbench.engine.contracts import ChosenModel
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import FoldScores, ModelSpec, cross_validate
@@ -213,7 +214,8 @@ def _published_lookup(published: pd.DataFrame | None, name: str | None) -> float
 
 
 @stage("protocol_comparison", version=1, params=ProtocolComparisonParams)
-def protocol_comparison(ctx, params: ProtocolComparisonParams, *, decision=None) -> ProtocolComparisonResult:
+def protocol_comparison(ctx, params: ProtocolComparisonParams, *,
+                        decision: ChosenModel | None = None) -> ProtocolComparisonResult:
     """Pooled OOF accuracy of the chosen models under the shared folds and under grouped (leave-runs-out) folds."""
     ds = ctx.dataset
     if ds.task != "classification":

@@ -42,6 +42,7 @@ from pydantic import Field, field_validator, model_validator
 from sklearn.model_selection import RepeatedKFold, RepeatedStratifiedKFold, StratifiedGroupKFold
 
 from workbench.data.splits import Fold, Splits
+from workbench.engine.contracts import ScoredModels
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError, DataError
 from workbench.evaluation import (
@@ -53,6 +54,7 @@ from workbench.evaluation import (
     model_label,
 )
 from workbench.evaluation.models import coerce_models
+from workbench.stages.wrapper_selection import WrapperResult
 from workbench.stats import (
     HIGHER_IS_BETTER,
     WinTieLoss,
@@ -207,15 +209,13 @@ def holdout_seed(ctx: Any, label: str) -> int:
 def _upstream_scores(upstream: Any, name: str) -> tuple[dict[str, FoldScores], dict[str, ModelSpec]]:
     """Label -> FoldScores and label -> ModelSpec of an upstream result.
 
-    Reads ``upstream.scores`` (the agreed attribute; ``tuned_scores`` is accepted as well for
-    the tuning stage). ModelSpecs come from ``upstream.specs`` when it is a mapping by label,
+    Reads ``upstream.scores`` (the inputs are typed :class:`~workbench.engine.contracts.ScoredModels`,
+    checked at validate). ModelSpecs come from ``upstream.specs`` when it is a mapping by label,
     else from each FoldScores' own ``spec`` (the spec it was cross-validated with).
     """
     if upstream is None:
         return {}, {}
-    scores = getattr(upstream, "scores", None)
-    if scores is None:
-        scores = getattr(upstream, "tuned_scores", None)
+    scores = upstream.scores
     if not isinstance(scores, Mapping):
         raise ConfigError(
             f"stage 'significance': upstream '{name}' result has no 'scores' mapping (label -> FoldScores); "
@@ -314,8 +314,7 @@ def _reuse_wrapper_scores(scores: dict[str, FoldScores], specs: dict[str, ModelS
     """
     if wrapper is None or not partial:
         return []
-    wscores = getattr(wrapper, "scores", None)
-    wspec = getattr(wrapper, "spec", None)
+    wscores, wspec = wrapper.scores, wrapper.spec
     if not isinstance(wscores, Mapping) or wspec is None:
         return []
     n = len(splits.folds)
@@ -338,8 +337,9 @@ def _reuse_wrapper_scores(scores: dict[str, FoldScores], specs: dict[str, ModelS
 
 
 @stage("significance", version=3, params=SignificanceParams)
-def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None,
-                 wrapper_selection=None) -> SignificanceResult:
+def significance(ctx, params: SignificanceParams, *, baselines: ScoredModels | None = None,
+                 tuning: ScoredModels | None = None,
+                 wrapper_selection: WrapperResult | None = None) -> SignificanceResult:
     """Corrected resampled t-tests (Holm) with intervals, win/tie/loss, best group and 5x2cv F (no test set)."""
     ds, splits = ctx.dataset, ctx.splits
     notes: list[str] = []
