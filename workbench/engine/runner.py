@@ -277,7 +277,8 @@ def _run(config, registry, order, selected, force, workdir, progress, dataset, s
         "python": platform.python_version(),
         **describe,
         "stages": [
-            {"name": r.name, "key": r.key, "cache_hit": r.cache_hit, "seconds": round(r.seconds, 4)} for r in records
+            {"name": r.name, "key": r.key, "cache_hit": r.cache_hit, "seconds": round(r.seconds, 4),
+             "section": registry[r.name].section or r.name} for r in records
         ],
         "total_seconds": round(time.perf_counter() - t_start, 4),
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),

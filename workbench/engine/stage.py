@@ -46,6 +46,8 @@ class StageSpec:
     """Input name -> its annotation (what the stage reads of that upstream; checked at validate)."""
     result_type: Any = None
     """The stage function's return annotation (None when undeclared)."""
+    section: str = ""
+    """The report section that renders this stage's result (``report/sections/<section>.py``)."""
 
     @property
     def inputs(self) -> tuple[str, ...]:
@@ -85,12 +87,15 @@ def annotations_of(fn: Callable[..., Any]) -> tuple[dict[str, Any], Any]:
 
 
 def stage(
-    name: str, *, version: int, params: type[StageParams], reads: tuple[str | Path, ...] = ()
+    name: str, *, version: int, params: type[StageParams], reads: tuple[str | Path, ...] = (),
+    section: str | None = None,
 ) -> Callable[[Callable[..., Any]], StageSpec]:
     """Decorator turning a function ``fn(ctx, params, *, upstream...) -> result`` into a StageSpec.
 
     ``reads`` names the data files the stage reads besides the dataset (e.g. a table of
-    published figures); their content is part of the stage's cache key.
+    published figures); their content is part of the stage's cache key. ``section`` names the
+    report section that renders the result (default: the stage's name); the run manifest
+    records it, and the report renders each stage with the section its stage declared.
     """
 
     def wrap(fn: Callable[..., Any]) -> StageSpec:
@@ -108,6 +113,7 @@ def stage(
             reads=tuple(Path(p) for p in reads),
             input_types=input_types,
             result_type=result_type,
+            section=section or name,
         )
 
     return wrap

@@ -165,7 +165,8 @@ def build_sections(
         fn = sections.get(stage)
         if fn is None:
             try:
-                fn = find_section(stage)
+                # the section the stage declared (``@stage(..., section=)``, recorded in the manifest)
+                fn = find_section(str(rec.get("section") or stage))
             except Exception as exc:  # the module exists but does not import
                 if strict:
                     raise

@@ -40,6 +40,7 @@ from workbench.evaluation import (
     model_label,
 )
 from workbench.evaluation.models import REGRESSION_BASELINES, coerce_models
+from workbench.stages.context import StageContext
 from workbench.stats import HIGHER_IS_BETTER, adjust_pvalues, corrected_ttest
 from workbench.stats.significance_rule import is_significant
 
@@ -306,7 +307,7 @@ def _first_undefined(scores: dict[str, FoldScores], labels: tuple[str, ...], met
 
 
 @stage("baselines", version=2, params=BaselinesParams)
-def baselines(ctx, params: BaselinesParams) -> BaselinesResult:
+def baselines(ctx: StageContext, params: BaselinesParams) -> BaselinesResult:
     """Score the baseline line-up on the shared folds and test every model against ZeroR."""
     ds = ctx.dataset
     regression = ds.task != "classification"

@@ -16,6 +16,7 @@ import pandas as pd
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation.calibration import PAPER_FIGURES, calibration_table
+from workbench.stages.context import StageContext
 
 #: study feature name -> the calibration module's name for it
 _NAMES = {"torque_abs": "torque_abs", "var_accel_x": "accel_x_var", "var_gyro_y": "gyro_y_var",
@@ -34,7 +35,7 @@ class CalibrationResult:
 
 
 @stage("calibration", version=1, params=CalibrationParams, reads=(PAPER_FIGURES,))
-def calibration(ctx, params: CalibrationParams) -> CalibrationResult:
+def calibration(ctx: StageContext, params: CalibrationParams) -> CalibrationResult:
     """Paper vs simulator figures for the built-in single-wheel dataset."""
     ds = ctx.dataset
     missing = [f for f in _NAMES if f not in ds.frame]

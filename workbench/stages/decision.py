@@ -64,6 +64,7 @@ from workbench.stages._post_decision import (
     is_default_config,
     per_class_table,  # noqa: F401  (re-exported for error_analysis)
 )
+from workbench.stages.context import StageContext
 from workbench.stages.significance import SignificanceResult
 from workbench.stats import HIGHER_IS_BETTER, adjust_pvalues, corrected_ttest, probability_not_worse
 from workbench.stats.intervals import corrected_cv_interval
@@ -361,7 +362,7 @@ def _tuned_vs_default(sig: SignificanceResult, tuning: Any) -> pd.DataFrame | No
 
 
 @stage("decision", version=2, params=DecisionParams)
-def decision(ctx, params: DecisionParams, *, significance: SignificanceResult,
+def decision(ctx: StageContext, params: DecisionParams, *, significance: SignificanceResult,
              tuning: ScoredModels | None = None) -> DecisionResult:
     """Simplest model practically equivalent to the best (ROPE; Holm beside it); then the test set, once."""
     sig = significance

@@ -36,6 +36,7 @@ from scipy import stats
 
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
+from workbench.stages.context import StageContext
 
 #: Families compared by the distribution-shape check, in display order.
 FAMILIES: tuple[str, ...] = ("normal", "exponential", "lognormal", "gamma")
@@ -340,7 +341,7 @@ def _time_series(frame: pd.DataFrame, rows: np.ndarray, group: str, time: str, c
 
 
 @stage("eda", version=1, params=EdaParams)
-def eda(ctx, params: EdaParams) -> EdaResult:
+def eda(ctx: StageContext, params: EdaParams) -> EdaResult:
     """Histograms, class balance, summary statistics, correlations, distribution fits, time series."""
     ds = ctx.dataset
     splits = ctx.splits

@@ -48,6 +48,7 @@ from workbench.engine.fingerprint import hash_frame
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import FoldScores, cross_validate
+from workbench.stages.context import StageContext
 from workbench.stages.decision import DecisionResult, per_class_table
 from workbench.stats import (
     TTestResult,
@@ -443,7 +444,7 @@ def embedding_comparison(ctx: Any, fs3: FoldScores, params: ErrorAnalysisParams)
 
 
 @stage("error_analysis", version=1, params=ErrorAnalysisParams)
-def error_analysis(ctx, params: ErrorAnalysisParams, *, decision: DecisionResult,
+def error_analysis(ctx: StageContext, params: ErrorAnalysisParams, *, decision: DecisionResult,
                    significance: ScoredModels | None = None,
                    baselines: ScoredModels | None = None) -> ErrorAnalysisResult:
     """Confusions, error vs slip, most-misclassified rows, LightSide feature contrasts, embedding class."""

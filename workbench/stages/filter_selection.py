@@ -32,6 +32,7 @@ from pydantic import Field, field_validator
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.selection import info_gain_ranking, mutual_info_ranking, one_r_ranking, pearson_ranking
+from workbench.stages.context import StageContext
 
 METHODS: tuple[str, ...] = ("pearson", "info_gain", "one_r", "mutual_info")
 _NEEDS_CLASSES = ("info_gain", "one_r")
@@ -124,7 +125,7 @@ def _abs_pearson_numeric(X: np.ndarray, y: np.ndarray, names: list[str]) -> pd.D
 
 
 @stage("filter_selection", version=1, params=FilterSelectionParams)
-def filter_selection(ctx, params: FilterSelectionParams) -> FilterResult:
+def filter_selection(ctx: StageContext, params: FilterSelectionParams) -> FilterResult:
     """Rank features by Pearson (Weka), MDL information gain, OneR and mutual information."""
     ds = ctx.dataset
     splits = ctx.splits

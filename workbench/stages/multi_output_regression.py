@@ -21,6 +21,7 @@ from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation.cross_validation import fold_seed
 from workbench.evaluation.models import ModelSpec, build_model, coerce_models, model_label
+from workbench.stages.context import StageContext
 from workbench.stats import adjust_pvalues, corrected_ttest
 from workbench.stats.significance_rule import is_significant
 
@@ -116,7 +117,7 @@ def _baseline_rows(Y: np.ndarray, folds, targets) -> list[dict]:
 
 
 @stage("multi_output_regression", version=1, params=MultiOutputParams)
-def multi_output_regression(ctx, params: MultiOutputParams) -> MultiOutputResult:
+def multi_output_regression(ctx: StageContext, params: MultiOutputParams) -> MultiOutputResult:
     """Multi-output slip regression over the repeated hold-outs (paper 002 Table 3)."""
     ds = ctx.dataset
     targets = tuple(params.targets or ds.extra.get("targets") or (ds.target,))

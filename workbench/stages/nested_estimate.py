@@ -56,6 +56,7 @@ from workbench.stages import significance as _significance
 from workbench.stages import tuning as _tuning
 from workbench.stages import wrapper_selection as _wrapper
 from workbench.stages._nested_steps import NestedEstimateResult, OuterFoldResult, assemble, step_picks
+from workbench.stages.context import StageContext
 from workbench.stats import classification_scores, confusion_matrix, regression_scores
 
 #: The choosing chain, re-run inside every outer fold (the study's enabled ones, in graph order).
@@ -234,7 +235,7 @@ def _outer_groups(ctx, params: NestedEstimateParams) -> tuple[np.ndarray | None,
 
 
 @stage("nested_estimate", version=VERSION, params=NestedEstimateParams)
-def nested_estimate(ctx, params: NestedEstimateParams, *, decision: _decision.DecisionResult,
+def nested_estimate(ctx: StageContext, params: NestedEstimateParams, *, decision: _decision.DecisionResult,
                     wrapper_selection=None, tuning=None, baselines=None) -> NestedEstimateResult:
     """Re-run the choosing chain inside grouped outer folds; the procedure's honest score with its interval."""
     ds = ctx.dataset

@@ -35,6 +35,7 @@ from workbench.geometry.arc_path import (
     planned_path,
     slip_corrected_path,
 )
+from workbench.stages.context import StageContext
 
 
 class PathValidationParams(StageParams):
@@ -94,7 +95,7 @@ def _explain(mism: pd.DataFrame, recomputed: dict, tol: float) -> pd.DataFrame:
 # hashes only the drive table: the tables' files are part of this stage's key instead.
 @stage("path_validation", version=1, params=PathValidationParams,
        reads=(ZHURONG_DIR / "table4_planning.csv", ZHURONG_DIR / "table5_predicted.csv"))
-def path_validation(ctx, params: PathValidationParams, *, multi_output_regression=None) -> PathValidationResult:
+def path_validation(ctx: StageContext, params: PathValidationParams, *, multi_output_regression=None) -> PathValidationResult:
     """Path-level validation on the five published Zhurong sols and on simulated re-drives."""
     zh = ctx.dataset.extra.get("zhurong")
     if not zh:

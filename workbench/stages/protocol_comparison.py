@@ -41,6 +41,7 @@ from workbench.engine.contracts import ChosenModel
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import FoldScores, ModelSpec, cross_validate
+from workbench.stages.context import StageContext
 
 #: The published SVM's features (LaRocque et al., IROS 2024: the first four statistical moments).
 MOMENT_STATS: tuple[str, ...] = ("mean", "std", "skew", "kurtosis")
@@ -214,7 +215,7 @@ def _published_lookup(published: pd.DataFrame | None, name: str | None) -> float
 
 
 @stage("protocol_comparison", version=1, params=ProtocolComparisonParams)
-def protocol_comparison(ctx, params: ProtocolComparisonParams, *,
+def protocol_comparison(ctx: StageContext, params: ProtocolComparisonParams, *,
                         decision: ChosenModel | None = None) -> ProtocolComparisonResult:
     """Pooled OOF accuracy of the chosen models under the shared folds and under grouped (leave-runs-out) folds."""
     ds = ctx.dataset

@@ -65,6 +65,7 @@ from workbench.errors import ConfigError
 from workbench.evaluation import ModelSpec, build_model, cross_validate, model_label
 from workbench.evaluation.cross_validation import discretise_codes, fold_seed
 from workbench.evaluation.models import coerce_models
+from workbench.stages.context import StageContext
 from workbench.stats import (
     adjust_pvalues,
     all_pairs,
@@ -683,7 +684,7 @@ def _subsets(features, params, wrapper) -> list[tuple[str, ...]]:
 
 
 @stage("regression_vs_classification", version=1, params=RegressionVsClassificationParams)
-def regression_vs_classification(ctx, params: RegressionVsClassificationParams, *,
+def regression_vs_classification(ctx: StageContext, params: RegressionVsClassificationParams, *,
                                  wrapper_selection: Any = None) -> RegressionVsClassificationResult:
     """GPR/SVR/KRR discretised vs classifiers under hold-out, repeated CV and leave-runs-out (paper 000)."""
     ds = _class_dataset(ctx.dataset, params)

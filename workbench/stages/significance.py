@@ -54,6 +54,7 @@ from workbench.evaluation import (
     model_label,
 )
 from workbench.evaluation.models import coerce_models
+from workbench.stages.context import StageContext
 from workbench.stages.wrapper_selection import WrapperResult
 from workbench.stats import (
     HIGHER_IS_BETTER,
@@ -337,7 +338,7 @@ def _reuse_wrapper_scores(scores: dict[str, FoldScores], specs: dict[str, ModelS
 
 
 @stage("significance", version=3, params=SignificanceParams)
-def significance(ctx, params: SignificanceParams, *, baselines: ScoredModels | None = None,
+def significance(ctx: StageContext, params: SignificanceParams, *, baselines: ScoredModels | None = None,
                  tuning: ScoredModels | None = None,
                  wrapper_selection: WrapperResult | None = None) -> SignificanceResult:
     """Corrected resampled t-tests (Holm) with intervals, win/tie/loss, best group and 5x2cv F (no test set)."""

@@ -55,6 +55,7 @@ from workbench.evaluation import (
 )
 from workbench.evaluation.cross_validation import discretise_codes
 from workbench.evaluation.models import ZOO, param_problem
+from workbench.stages.context import StageContext
 from workbench.stages.wrapper_selection import WrapperResult
 from workbench.stats import HIGHER_IS_BETTER, classification_scores, corrected_ttest, regression_scores
 from workbench.stats.metrics import UNDEFINED_KAPPA
@@ -778,7 +779,7 @@ def run_search(ctx, family_name: str, family: SearchFamily, features: tuple[str,
 
 
 @stage("tuning", version=1, params=TuningParams)
-def tuning(ctx, params: TuningParams, *, wrapper_selection: WrapperResult | None = None) -> TuningResult:
+def tuning(ctx: StageContext, params: TuningParams, *, wrapper_selection: WrapperResult | None = None) -> TuningResult:
     """Sweep one parameter on the shared folds and run a seeded Optuna search per model family."""
     features, source = _resolve_features(params, ctx.dataset, wrapper_selection)
     sweep = None

@@ -42,6 +42,7 @@ from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import FoldScores, ModelSpec, build_model, cross_validate, model_label
 from workbench.evaluation.cross_validation import fold_seed
+from workbench.stages.context import StageContext
 from workbench.stages.filter_selection import FilterResult
 from workbench.stats import HIGHER_IS_BETTER, TTestResult, corrected_ttest
 from workbench.stats.significance_rule import is_significant
@@ -322,7 +323,7 @@ def sffs(evaluate, candidates: tuple[str, ...], score, max_size: int) -> list[di
 
 @stage("wrapper_selection", version=1, params=WrapperSelectionParams)
 def wrapper_selection(
-    ctx, params: WrapperSelectionParams, *, filter_selection: FilterResult | None = None
+    ctx: StageContext, params: WrapperSelectionParams, *, filter_selection: FilterResult | None = None
 ) -> WrapperResult:
     """Score feature subsets with the study's model on the shared folds (exhaustive or SFFS)."""
     t_start = time.perf_counter()
