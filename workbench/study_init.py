@@ -23,9 +23,9 @@ from pathlib import Path
 
 import yaml
 
-from workbench.study import parse_study
 from workbench.data.inspect import DataSummary
 from workbench.errors import UserError
+from workbench.study import parse_study
 
 LARGE_TABLE = 50_000
 

@@ -54,8 +54,9 @@ def test_integer_coded_targets_give_the_label_predictions():
     X, y = ctx.dataset.X, ctx.dataset.y
     for k, fold in enumerate(ctx.splits.folds):
         from workbench.evaluation.cross_validation import fold_seed
+        from workbench.evaluation.models import ModelSpec
 
-        est = DecisionTreeClassifier(criterion="entropy", min_samples_leaf=2, random_state=fold_seed(0, "j48", k))
+        est = DecisionTreeClassifier(criterion="entropy", min_samples_leaf=2, random_state=fold_seed(0, ModelSpec(name="j48").identity, k))
         pred = est.fit(X[fold.train], y[fold.train]).predict(X[fold.test])
         assert np.mean(pred == y[fold.test]) == fs.metrics["accuracy"][k]
 

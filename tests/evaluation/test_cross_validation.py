@@ -26,7 +26,7 @@ def test_scores_equal_a_hand_written_loop():
     res = cross_validate(ModelSpec(name="j48"), ds, splits, seed=11)
     X, y = ds.X, ds.y
     for i, f in enumerate(splits.folds):
-        est = DecisionTreeClassifier(criterion="entropy", min_samples_leaf=2, random_state=fold_seed(11, "j48", i))
+        est = DecisionTreeClassifier(criterion="entropy", min_samples_leaf=2, random_state=fold_seed(11, ModelSpec(name="j48").identity, i))
         pred = est.fit(X[f.train], y[f.train]).predict(X[f.test])
         assert res.metrics["accuracy"][i] == pytest.approx(accuracy_score(y[f.test], pred))
         assert res.metrics["kappa"][i] == pytest.approx(cohen_kappa_score(y[f.test], pred))

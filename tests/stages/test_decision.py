@@ -166,7 +166,7 @@ def test_test_metrics_equal_a_hand_refit_and_post_decision_mcnemar(ctx):
     res = STAGE(ctx, DecisionParams(rope={"accuracy": 1.0}, preference=("j48",)), significance=sig)
     assert res.chosen == "j48"
     ds, sp = ctx.dataset, ctx.splits
-    est = DecisionTreeClassifier(criterion="entropy", min_samples_leaf=2, random_state=holdout_seed(ctx, "j48"))
+    est = DecisionTreeClassifier(criterion="entropy", min_samples_leaf=2, random_state=holdout_seed(ctx, sig.specs["j48"]))
     pred = est.fit(ds.X[sp.train], ds.y[sp.train]).predict(ds.X[sp.test])
     y = ds.y[sp.test]
     assert res.test_metrics["accuracy"] == pytest.approx(accuracy_score(y, pred))
@@ -187,7 +187,7 @@ def test_test_metrics_equal_a_hand_refit_and_post_decision_mcnemar(ctx):
     # McNemar: chosen vs the runner-up (best mean among the others), counts equal a hand refit
     runner = next(m for m in res.candidates["model"] if m != "j48")
     row = post.mcnemar.set_index("model_b").loc[runner]
-    other = fit_predict_holdout(runner, ds, sp.train, sp.test, seed=holdout_seed(ctx, runner))[1]
+    other = fit_predict_holdout(runner, ds, sp.train, sp.test, seed=holdout_seed(ctx, sig.specs[runner]))[1]
     assert row["b"] == np.sum((pred == y) & (other != y)) and row["c"] == np.sum((pred != y) & (other == y))
     assert row["diff"] == pytest.approx(np.mean(pred == y) - np.mean(other == y))
     assert row["diff_ci_low"] <= row["diff"] <= row["diff_ci_high"]

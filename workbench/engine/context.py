@@ -10,6 +10,7 @@ import numpy as np
 
 from workbench.engine.executor import Executor, SerialExecutor
 from workbench.engine.progress import Progress
+from workbench.engine.seeds import Seeds
 
 
 @dataclass(frozen=True)
@@ -32,16 +33,18 @@ class RunContext:
     workdir: Path = Path(".workbench")
     extras: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def seeds(self) -> Seeds:
+        """The seed service (:mod:`workbench.engine.seeds`): by purpose, and by model identity."""
+        return Seeds(self.seed)
+
     def rng(self, *stream: int | str) -> np.random.Generator:
         """A generator for one named purpose, independent of every other: SeedSequence(seed, stream)."""
-        return np.random.default_rng(self.seed_for(*stream))
+        return self.seeds.rng(*stream)
 
     def seed_for(self, *stream: int | str) -> int:
         """A 32-bit seed derived from the study seed and a stream name (stable across runs)."""
-        import zlib
-
-        words = [self.seed] + [s if isinstance(s, int) else zlib.crc32(str(s).encode()) for s in stream]
-        return int(np.random.SeedSequence(words).generate_state(1)[0])
+        return self.seeds.stream(*stream)
 
     @property
     def optuna_storage(self) -> str:

@@ -13,15 +13,22 @@ enters the same leaderboard and tests as the classifiers.
 from __future__ import annotations
 
 import time
-import zlib
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from workbench.data.splits import Splits
+from workbench.engine.seeds import Seeds
 from workbench.estimators.discretised import class_codes
-from workbench.evaluation.models import ModelSpec, build_model, model_input, model_label, training_rows
+from workbench.evaluation.models import (
+    ModelSpec,
+    build_model,
+    model_identity,
+    model_input,
+    model_label,
+    training_rows,
+)
 
 
 @dataclass(frozen=True)
@@ -81,10 +88,13 @@ class _Job:
     """``(n_channels, length)`` of the raw window ending every row of ``X`` (raw-window models)."""
 
 
-def fold_seed(study_seed: int, label: str, fold_index: int) -> int:
-    """Seed of one fit: a function of the study seed, the model label and the fold only."""
-    words = [study_seed, zlib.crc32(label.encode()), fold_index]
-    return int(np.random.SeedSequence(words).generate_state(1)[0] % (2**31 - 1))
+def fold_seed(study_seed: int, identity: str, fold_index: int) -> int:
+    """Seed of one fit: a function of the study seed, the model's identity and the fold only.
+
+    ``identity`` is the model's spec hash (:func:`~workbench.evaluation.models.model_identity`),
+    never its display label; the derivation is the seed service's (:meth:`Seeds.model`).
+    """
+    return Seeds(study_seed).model(identity, fold_index)
 
 
 def _run_job(job: _Job) -> tuple[np.ndarray, float, float]:
@@ -208,7 +218,7 @@ def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: d
         fit_y, decode = targets[key]
     fold_ids = tuple(range(len(splits.folds))) if folds is None else tuple(folds)
     jobs = [
-        _Job(spec, X, fit_y, splits.folds[i].train, splits.folds[i].test, fold_seed(seed, label, i),
+        _Job(spec, X, fit_y, splits.folds[i].train, splits.folds[i].test, fold_seed(seed, model_identity(spec), i),
              len(labels or ()), decode, labels, window)
         for i in fold_ids
     ]

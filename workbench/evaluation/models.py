@@ -39,6 +39,7 @@ from sklearn.svm import SVC, SVR
 from sklearn.tree import DecisionTreeClassifier, DecisionTreeRegressor
 
 from workbench.config_errors import did_you_mean
+from workbench.engine.fingerprint import hash_json
 from workbench.errors import ConfigError
 
 
@@ -209,6 +210,14 @@ class ModelSpec(BaseModel):
             raise ValueError(f"params of model {self.name!r}: {problem}")
         return self
 
+    @property
+    def identity(self) -> str:
+        """The model's identity: SHA-256 of its zoo name, params and row cap -- not its display label.
+
+        Seeds are keyed on it (:func:`model_identity`), so renaming a label changes no result.
+        """
+        return hash_json({"name": self.name, "params": self.params, "max_train_rows": self.max_train_rows})
+
     @classmethod
     def coerce(cls, value: Any) -> ModelSpec:
         """A spec from a zoo name, a ``{name, label, params}`` mapping or a spec.
@@ -334,3 +343,8 @@ def build_model(spec: ModelSpec | str, *, n_features: int, n_classes: int = 0, s
     if classes and "class_order" not in params and "class_order" in target.get_params(deep=False):
         params["class_order"] = tuple(classes)
     return clone(_set_final(est, params))
+
+
+def model_identity(spec: ModelSpec) -> str:
+    """:attr:`ModelSpec.identity`: what a model's seeds are keyed on (not its display label)."""
+    return spec.identity

@@ -20,6 +20,7 @@ import pandas as pd
 
 from workbench.data.splits import make_splits
 from workbench.evaluation import FoldScores, ModelSpec, fit_predict_holdout
+from workbench.stages.significance import holdout_seed
 from workbench.stats import HIGHER_IS_BETTER, classification_scores
 from workbench.stats.intervals import Interval, t_interval, wilson_interval
 
@@ -178,7 +179,7 @@ def _protocol_text(ctx, params, grouped: bool, group: str | None, inner: tuple[i
 
 def _test_row(ctx, label: str, spec: ModelSpec, features, train, test, what: str) -> dict[str, Any]:
     ds = ctx.dataset
-    _, pred, _, _ = fit_predict_holdout(spec, ds, train, test, seed=ctx.seed_for("holdout", label), features=features)
+    _, pred, _, _ = fit_predict_holdout(spec, ds, train, test, seed=holdout_seed(ctx, spec), features=features)
     s = classification_scores(ds.y[test], np.asarray(pred, dtype=object), tuple(ds.classes))
     ci = wilson_interval(int(round(s["accuracy"] * len(test))), len(test))
     return {"protocol": what, "test_rows": len(test), "accuracy": float(s["accuracy"]), "ci_low": ci.low,

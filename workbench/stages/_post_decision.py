@@ -207,13 +207,13 @@ def evaluate_after_decision(ctx, sig: SignificanceResult, choice, *, mcnemar: bo
         # Fit the deployable model on every CV row; fit_predict_holdout predicts at least one row,
         # which is discarded (it is not a test score).
         train = np.asarray(splits.train)
-        job = _RefitJob(sig.specs[chosen], ds, train, train[:1], holdout_seed(ctx, chosen),
+        job = _RefitJob(sig.specs[chosen], ds, train, train[:1], holdout_seed(ctx, sig.specs[chosen]),
                         tuple(sig.scores[chosen].features))
         est = ctx.executor.map(_refit_job, [job])[0][0]
         return est, None, [f"The '{splits.protocol}' protocol has no untouched test set: the final model is fitted on "
                            f"all {len(train)} CV rows and only cross-validated figures are reported."]
     models = comparison_models(sig, choice)
-    jobs = [_RefitJob(spec, ds, np.asarray(splits.train), np.asarray(test), holdout_seed(ctx, label), feats)
+    jobs = [_RefitJob(spec, ds, np.asarray(splits.train), np.asarray(test), holdout_seed(ctx, spec), feats)
             for _, label, spec, feats in models]
     with ctx.progress.task("decision: post-decision fits on train, one read of the test set", len(jobs)) as advance:
         outputs = ctx.executor.map(_refit_job, jobs, on_done=advance)

@@ -20,7 +20,7 @@ from pydantic import Field, field_validator
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation.cross_validation import fold_seed
-from workbench.evaluation.models import ModelSpec, build_model, coerce_models, model_label
+from workbench.evaluation.models import ModelSpec, build_model, coerce_models, model_identity, model_label
 from workbench.stages.context import StageContext
 from workbench.stats import adjust_pvalues, corrected_ttest
 from workbench.stats.significance_rule import is_significant
@@ -134,7 +134,7 @@ def multi_output_regression(ctx: StageContext, params: MultiOutputParams) -> Mul
     folds = ctx.splits.folds
     labels = tuple(model_label(s) for s in params.models)
     jobs = [
-        (spec, X, Y, f.train, f.test, fold_seed(ctx.seed, lab, i))
+        (spec, X, Y, f.train, f.test, fold_seed(ctx.seed, model_identity(spec), i))
         for spec, lab in zip(params.models, labels, strict=True)
         for i, f in enumerate(folds)
     ]
@@ -190,7 +190,7 @@ def multi_output_regression(ctx: StageContext, params: MultiOutputParams) -> Mul
         ex[f"{t}_true"] = Y[test0[pick], k]
         for lab in labels:
             ex[f"{t}_{lab}"] = first_preds[lab][pick, k]
-    full_jobs = [(spec, X, Y, fold_seed(ctx.seed, lab + " (final)", 0)) for spec, lab in zip(params.models, labels, strict=True)]
+    full_jobs = [(spec, X, Y, fold_seed(ctx.seed, model_identity(spec) + " (final)", 0)) for spec, lab in zip(params.models, labels, strict=True)]
     with ctx.progress.task("final fits", total=len(full_jobs)) as advance:
         finals = ctx.executor.map(_fit_full, full_jobs, on_done=advance)
     return MultiOutputResult(

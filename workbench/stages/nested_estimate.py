@@ -49,6 +49,7 @@ from workbench.engine.stage import StageParams, StageSpec, stage
 from workbench.engine.store import ResultStore
 from workbench.errors import ConfigError
 from workbench.evaluation import fit_predict_holdout
+from workbench.evaluation.models import model_identity
 from workbench.stages import baselines as _baselines
 from workbench.stages import decision as _decision
 from workbench.stages import filter_selection as _filter
@@ -167,7 +168,7 @@ def run_outer_fold(job: _OuterJob) -> OuterFoldResult:
     metrics: dict[str, float] = {}
     confusion = None
     for pick in picks:
-        _, pred, _, _ = fit_predict_holdout(pick.spec, ds, fold.train, fold.test, seed=ctx.seed_for("nested", pick.label),
+        _, pred, _, _ = fit_predict_holdout(pick.spec, ds, fold.train, fold.test, seed=ctx.seed_for("nested", model_identity(pick.spec)),
                                             features=pick.features)
         outer = _score(ds, pred, fold.test)
         rows.append({"step": pick.step, "label": pick.label, "features": " + ".join(pick.features),

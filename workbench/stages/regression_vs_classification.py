@@ -64,7 +64,7 @@ from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import ModelSpec, build_model, cross_validate, model_label
 from workbench.evaluation.cross_validation import discretise_codes, fold_seed
-from workbench.evaluation.models import coerce_models
+from workbench.evaluation.models import coerce_models, model_identity
 from workbench.stages.context import StageContext
 from workbench.stats import (
     adjust_pvalues,
@@ -709,7 +709,7 @@ def regression_vs_classification(ctx: StageContext, params: RegressionVsClassifi
     for pname, (splits, _) in plan.items():
         for spec in main_specs:
             for i, fold in enumerate(splits.folds):
-                seed = fold_seed(ctx.seed, f"{pname}/{spec.display}", i)
+                seed = fold_seed(ctx.seed, f"{pname}/{model_identity(spec)}", i)
                 jobs.append(_RegJob(spec, params, X, y_cont, fold.train, fold.test, seed, True))
                 index.append(("main", pname, i))
     ablation_jobs: list[tuple[str, tuple[str, ...]]] = []
@@ -727,7 +727,7 @@ def regression_vs_classification(ctx: StageContext, params: RegressionVsClassifi
         for spec in params.regressors:
             for subset in subsets:
                 cols = [features.index(f) for f in subset]
-                seed = fold_seed(ctx.seed, f"ablation/{spec.display}/{'+'.join(subset)}", 0)
+                seed = fold_seed(ctx.seed, f"ablation/{model_identity(spec)}/{'+'.join(subset)}", 0)
                 jobs.append(_RegJob(spec, params, X[:, cols], y_cont, train, fold.test, seed, False))
                 index.append(("ablation", spec.display, len(ablation_jobs)))
                 ablation_jobs.append((spec.display, subset))

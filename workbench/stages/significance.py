@@ -53,7 +53,7 @@ from workbench.evaluation import (
     cross_validate_many,
     model_label,
 )
-from workbench.evaluation.models import coerce_models
+from workbench.evaluation.models import coerce_models, model_identity
 from workbench.stages.context import StageContext
 from workbench.stages.wrapper_selection import WrapperResult
 from workbench.stats import (
@@ -202,9 +202,12 @@ class SignificanceResult:
         return self.comparisons[self.metric]
 
 
-def holdout_seed(ctx: Any, label: str) -> int:
-    """Seed of the single train -> test fit of a model (the decision's refit and its post-decision fits)."""
-    return ctx.seed_for("holdout", label)
+def holdout_seed(ctx: Any, spec: ModelSpec) -> int:
+    """Seed of the single train -> test fit of a model (the decision's refit and its post-decision fits).
+
+    Keyed on the model's identity (its spec hash), not its display label.
+    """
+    return ctx.seed_for("holdout", model_identity(spec))
 
 
 def _upstream_scores(upstream: Any, name: str) -> tuple[dict[str, FoldScores], dict[str, ModelSpec]]:

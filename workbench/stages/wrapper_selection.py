@@ -42,6 +42,7 @@ from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import FoldScores, ModelSpec, build_model, cross_validate, model_label
 from workbench.evaluation.cross_validation import fold_seed
+from workbench.evaluation.models import model_identity
 from workbench.stages.context import StageContext
 from workbench.stages.filter_selection import FilterResult
 from workbench.stats import HIGHER_IS_BETTER, TTestResult, corrected_ttest
@@ -218,7 +219,7 @@ class _Evaluator:
             self.decode, self.y_fit = np.unique(self.y_fit, return_inverse=True)
         self.n_classes = len(ds.classes or ())
         self.classes = tuple(ds.classes) if ds.classes else None
-        self.seeds = [fold_seed(ctx.seed, self.label, i) for i in range(len(ctx.splits.folds))]
+        self.seeds = [fold_seed(ctx.seed, model_identity(spec), i) for i in range(len(ctx.splits.folds))]
         self.cache: dict[tuple[str, ...], FoldScores] = {}
         self.n_fits = 0
 
