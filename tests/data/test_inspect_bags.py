@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from tests.data.bag_writer import write_trees
-from workbench.config import load_study
+from workbench.study import load_study
 from workbench.data.sources import load_dataset
 from workbench.data.survey import inspect_path
 from workbench.errors import DataError
