@@ -37,10 +37,11 @@ def test_closure_follows_imports_inside_functions_and_relative_ones(tmp_path):
 
 
 def test_real_stage_closures_are_not_the_whole_package():
-    eda = {p.name for p in code_closure("workbench.stages.eda")}
-    assert "eda.py" in eda and "tuning.py" not in eda and "one_r.py" not in eda
-    tuning = {p.name for p in code_closure("workbench.stages.tuning")}
-    assert {"tuning.py", "cross_validation.py"} <= tuning and "eda.py" not in tuning
+    eda_paths = code_closure("workbench.stages.eda")
+    eda = {p.name for p in eda_paths}
+    assert "eda.py" in eda and not any(p.parent.name == "tuning" for p in eda_paths) and "one_r.py" not in eda
+    tuning = {p.name for p in code_closure("workbench.stages.tuning.stage")}  # the tuning package's stage module
+    assert {"stage.py", "search.py", "sweep.py", "space.py", "cross_validation.py"} <= tuning and "eda.py" not in tuning
 
 
 TOY = '''

@@ -99,7 +99,7 @@ def test_interrupted_study_resumes_to_exactly_n_trials(tmp_path):
 def test_search_never_touches_the_untouched_test_rows(tmp_path, monkeypatch):
     ctx = make_toy_context(protocol="dev_cv_test", n_splits=3, n_repeats=1, workdir=tmp_path)
     seen = set()
-    from workbench.stages import tuning as mod
+    from workbench.stages.tuning import search as mod  # _inner_folds lives in the search module
 
     original = mod._inner_folds
 

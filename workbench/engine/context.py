@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import hashlib
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from filelock import FileLock
 
 from workbench.engine.executor import Executor, SerialExecutor
 from workbench.engine.progress import Progress
@@ -45,6 +49,21 @@ class RunContext:
     def seed_for(self, *stream: int | str) -> int:
         """A 32-bit seed derived from the study seed and a stream name (stable across runs)."""
         return self.seeds.stream(*stream)
+
+    @contextmanager
+    def search_lock(self, name: str) -> Iterator[None]:
+        """Hold an exclusive lock for one named search (an Optuna study) while it runs.
+
+        A lock file under ``<work dir>/optuna/locks/`` (``filelock``: an OS file lock, released by
+        the OS if the process dies, so a killed run never leaves it held). It serialises processes
+        on one machine that share the work dir; runs on different machines against one server
+        database are not serialised.
+        """
+        folder = self.workdir / "optuna" / "locks"
+        folder.mkdir(parents=True, exist_ok=True)
+        digest = hashlib.sha256(name.encode()).hexdigest()[:24]
+        with FileLock(str(folder / f"{digest}.lock")):
+            yield
 
     @property
     def optuna_storage(self) -> str:

@@ -6,6 +6,7 @@ The engine is domain-free (its context holds ``Any``); stages annotate ``ctx`` w
 
 from __future__ import annotations
 
+from contextlib import AbstractContextManager
 from pathlib import Path
 from typing import Protocol
 
@@ -35,6 +36,10 @@ class StageContext(Protocol):
 
     def seed_for(self, *stream: int | str) -> int:
         """A 32-bit seed for one named purpose (see :meth:`RunContext.seed_for`)."""
+        ...
+
+    def search_lock(self, name: str) -> AbstractContextManager[None]:
+        """An exclusive lock for one named search (see :meth:`RunContext.search_lock`)."""
         ...
 
     @property
