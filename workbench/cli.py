@@ -239,6 +239,24 @@ def cmd_list(args) -> int:
     return 0
 
 
+def cmd_data_export(args) -> int:
+    from workbench.config import load_study
+    from workbench.data.export import export_dataset, export_format
+    from workbench.data.sources import load_dataset
+    from workbench.engine.runner import default_workdir
+    from workbench.engine.store import ResultStore
+
+    out = Path(args.out)
+    fmt = export_format(args.format, out)  # a bad format fails before the data is built
+    config = load_study(args.study)
+    dataset = load_dataset(config, store=ResultStore(default_workdir() / "cache"))
+    path = export_dataset(dataset, out, fmt=fmt, include_group=not args.no_group, relation=config.name)
+    group = f", group {dataset.group!r}" if dataset.group and not args.no_group else ""
+    _say(args, f"wrote {dataset.n_rows} rows ({len(dataset.features)} features{group}, label {dataset.target!r} "
+               f"last) of study '{config.name}' to {path} ({fmt})")
+    return 0
+
+
 def cmd_data_simulate(args) -> int:
     from workbench.sim.single_wheel import simulate_runs, write_runs
 
@@ -351,7 +369,7 @@ def build_parser() -> argparse.ArgumentParser:
     ls.add_argument("--pipelines", default=str(PIPELINES))
     ls.set_defaults(func=cmd_list)
 
-    d = sub.add_parser("data", help="built-in data: simulate the single-wheel testbed")
+    d = sub.add_parser("data", help="built-in data: simulate the single-wheel testbed; export a study's table")
     dsub = d.add_subparsers(dest="data_command", metavar="ACTION")
     sim = dsub.add_parser("simulate", help="write simulated raw runs (one CSV per run)")
     sim.add_argument("--runs", type=int, default=10)
@@ -359,6 +377,14 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", default="data/generated/single_wheel")
     sim.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
     sim.set_defaults(func=cmd_data_simulate)
+    exp = dsub.add_parser("export", help="write a study's modelling table (rows after all filters) as ARFF, CSV or Parquet")
+    exp.add_argument("study", type=Path, help="study file, e.g. pipelines/single_wheel_slip.yaml")
+    exp.add_argument("--format", help="arff | csv | parquet (default: from the --out suffix)")
+    exp.add_argument("--out", required=True, help="file to write, e.g. single_wheel_slip.arff")
+    exp.add_argument("--no-group", action="store_true",
+                     help="leave out the run/group column (Weka's Experimenter would use it as an input)")
+    exp.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
+    exp.set_defaults(func=cmd_data_export)
 
     from workbench.deploy.commands import add_predict_parsers
 

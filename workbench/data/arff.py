@@ -253,3 +253,47 @@ def _declared_attributes(lines: list[str]) -> list[tuple[str, object]]:
         return [tuple(a) for a in liac_arff.ArffDecoder().decode(header)["attributes"]]
     except Exception:  # declarations already parsed once; this is only for a better message
         return []
+
+
+def write_arff(frame: pd.DataFrame, *, relation: str, nominal: dict[str, tuple[str, ...]] | None = None) -> str:
+    """ARFF text of ``frame`` (liac-arff's encoder), the inverse of :func:`read_arff_text`.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table; numeric columns become ``numeric`` attributes (``integer`` for integer
+        columns), every other column a nominal attribute.
+    relation : str
+        The ``@relation`` name.
+    nominal : dict of str to tuple of str, optional
+        Declared value order of nominal columns (e.g. the class order); default the categories
+        of a categorical column, else the sorted distinct values.
+
+    Returns
+    -------
+    str
+        The file's text. Floats are written by ``repr`` (shortest round-trip form), so reading
+        the text back gives the same values; a missing value is ``?``.
+    """
+    nominal = dict(nominal or {})
+    attributes: list[tuple[str, object]] = []
+    columns: list[list] = []
+    for name in frame.columns:
+        series = frame[name]
+        if name not in nominal and pd.api.types.is_bool_dtype(series.dtype):
+            nominal[name] = ("False", "True")
+        if name in nominal or not pd.api.types.is_numeric_dtype(series.dtype):
+            if name in nominal:
+                values = [str(v) for v in nominal[name]]
+            elif isinstance(series.dtype, pd.CategoricalDtype):
+                values = [str(v) for v in series.cat.categories]
+            else:
+                values = sorted({str(v) for v in series.dropna()})
+            attributes.append((str(name), values))
+            columns.append([None if pd.isna(v) else str(v) for v in series.astype(object)])
+        else:
+            kind = "INTEGER" if pd.api.types.is_integer_dtype(series.dtype) else "NUMERIC"
+            attributes.append((str(name), kind))
+            columns.append([None if pd.isna(v) else v for v in series.tolist()])
+    rows = [list(row) for row in zip(*columns, strict=True)] if columns else []
+    return liac_arff.dumps({"relation": relation, "attributes": attributes, "data": rows})

@@ -60,7 +60,9 @@ from sklearn.ensemble import (
 from sklearn.pipeline import Pipeline
 from sklearn.tree import DecisionTreeClassifier, DecisionTreeRegressor
 
+from workbench.deploy.onnx_pairwise_svm import register as register_pairwise_svm
 from workbench.deploy.predict import final_step
+from workbench.estimators.pairwise_svm import PairwiseLinearSVC
 from workbench.errors import UserError, WorkbenchError
 from workbench.evaluation.models import model_label
 
@@ -74,6 +76,11 @@ TARGET_OPSET = {"": 17, "ai.onnx.ml": 3}
 INPUT = "features"
 _TREES = (DecisionTreeClassifier, DecisionTreeRegressor, RandomForestClassifier, RandomForestRegressor,
           ExtraTreesClassifier, HistGradientBoostingClassifier, HistGradientBoostingRegressor)
+
+
+register_pairwise_svm()  # the zoo's svm: skl2onnx's one-vs-one graph (workbench.deploy.onnx_pairwise_svm)
+#: The workbench's own estimators that convert anyway (a registered skl2onnx converter).
+_CONVERTIBLE_OWN = (PairwiseLinearSVC,)
 
 
 class OnnxParityError(WorkbenchError):
@@ -122,7 +129,8 @@ def to_onnx(estimator: Any, features: tuple[str, ...], *, label: str = "model",
     UserError
         When skl2onnx cannot convert the model (the message names it and the convertible families).
     """
-    own = [type(s).__name__ for s in _steps(estimator) if type(s).__module__.startswith("workbench.")]
+    own = [type(s).__name__ for s in _steps(estimator)
+           if type(s).__module__.startswith("workbench.") and not isinstance(s, _CONVERTIBLE_OWN)]
     if own:
         raise _refuse(label, estimator, f"{own[0]} is the workbench's own estimator and has no ONNX converter")
     final = final_step(estimator)

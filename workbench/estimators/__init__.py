@@ -2,6 +2,7 @@
 
 from workbench.estimators.discretised import DiscretisedRegressor, discretise
 from workbench.estimators.one_r import OneRClassifier, OneRRule
+from workbench.estimators.pairwise_svm import PairwiseLinearSVC
 from workbench.estimators.zero_r import ZeroRClassifier
 
-__all__ = ["DiscretisedRegressor", "OneRClassifier", "OneRRule", "ZeroRClassifier", "discretise"]
+__all__ = ["DiscretisedRegressor", "OneRClassifier", "OneRRule", "PairwiseLinearSVC", "ZeroRClassifier", "discretise"]

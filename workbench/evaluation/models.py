@@ -9,7 +9,11 @@ estimator through ``set_params``. Defaults follow Weka where paper 001 used Weka
   error-based pruning (confidence 0.25), no subtree raising, binary splits only. The zoo key stays
   ``j48`` so study files keep working; reports say what it is (:data:`STAND_INS`).
 - ``svm`` (SMO-like): Weka's SMO default is a linear (degree-1 polynomial) kernel, C = 1, on
-  attributes normalised to [0, 1], pairwise multi-class: SVC(kernel="linear") after MinMaxScaler.
+  attributes normalised to [0, 1], pairwise multi-class: one liblinear hinge-loss SVM per pair
+  of classes (:class:`~workbench.estimators.pairwise_svm.PairwiseLinearSVC`) after MinMaxScaler.
+  It solves SMO's problem except for a small penalty on the bias (see that module) and agrees
+  with libsvm's exact ``SVC(kernel="linear")`` on 99.9 % of test rows of the single-wheel table
+  at a fraction of the cost (libsvm's kernel solver grows with rows squared).
 - ``mlp``: one hidden layer of (n_features + n_classes) / 2 sigmoid units on standardised inputs
   (Weka's 'a' default). Trained with Adam and early stopping rather than Weka's 500 epochs of
   plain back-propagation, to keep 10x10 CV affordable.
@@ -58,6 +62,12 @@ def _one_r(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
     return OneRClassifier()
 
 
+def _pairwise_linear_svc(seed: int) -> BaseEstimator:
+    from workbench.estimators.pairwise_svm import PairwiseLinearSVC
+
+    return PairwiseLinearSVC(C=1.0, random_state=seed)
+
+
 def _gpr(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
@@ -97,7 +107,7 @@ ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
     ),
     "decision_tree": (lambda p, k, s: DecisionTreeClassifier(random_state=s), "classification"),
     "random_forest": (lambda p, k, s: RandomForestClassifier(n_estimators=100, random_state=s, n_jobs=1), "classification"),
-    "svm": (lambda p, k, s: _scaled(SVC(kernel="linear", C=1.0, random_state=s), MinMaxScaler()), "classification"),
+    "svm": (lambda p, k, s: _scaled(_pairwise_linear_svc(s), MinMaxScaler()), "classification"),
     "svm_rbf": (lambda p, k, s: _scaled(SVC(kernel="rbf", C=1.0, gamma="scale", random_state=s)), "classification"),
     "mlp": (
         lambda p, k, s: _scaled(

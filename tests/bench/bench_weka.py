@@ -1,0 +1,241 @@
+"""Benchmark: the workbench against Weka 3.6.14's Experimenter on the same rows and folds (issue #22).
+
+Run: ``.venv/bin/python tests/bench/bench_weka.py [--out reports/bench/weka.json] [--skip-weka]``
+(also run by ``make bench`` through ``tests/bench/run_all.py``). Needs ``java`` and
+``/usr/share/java/weka.jar`` (``make weka``); without them it writes ``{"skipped": reason}`` and
+exits 0.
+
+1. The default single-wheel study's modelling table (``pipelines/single_wheel_slip.yaml``: every
+   row after the data source's filters, its four features and the slip class) is exported as ARFF
+   by :func:`workbench.data.export.export_dataset` -- without the run column, which Weka's
+   Experimenter would otherwise take as an input.
+2. Weka: one ``weka.experiment.Experiment`` process per scheme (single-threaded), 3 runs x
+   10-fold stratified cross-validation (``CrossValidationResultProducer -X 10``, runs 1-3) of
+   ZeroR, OneR -B 6, J48, SMO, RandomForest -I 100 and MultilayerPerceptron, all at their
+   defaults otherwise. Seconds = wall time of the process (JVM start and data loading
+   included, as a user running it sees); accuracy = mean ``Percent_correct`` of the 30 folds.
+3. Workbench, end to end: ``workbench -q run`` of a generated study (a temp dir) that reads the
+   exported ARFF (``source: table``), 3 x 10 stratified CV (``repeated_kfold``), stages
+   ``baselines`` (the six corresponding zoo models) and ``significance`` -- cold cache, first
+   ``n_jobs: 1`` then ``n_jobs: 2``. Accuracy = mean fold accuracy of the significance stage's
+   scores (all 30 folds).
+4. Workbench, per model: :func:`workbench.evaluation.cross_validate` of each model alone on the
+   same dataset and folds, wall seconds with the serial executor and with 2 joblib workers.
+
+Targets (issue #22): end-to-end total >= 5x faster than Weka's total with 1 core and >= 10x with
+2 workers; each model's accuracy within 0.5 points of Weka's. The folds differ (Weka's
+randomisation vs the workbench's seeded stratified folds); only the rows and the protocol are the
+same, so accuracy differences of a few tenths are fold noise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+WEKA_JAR = Path("/usr/share/java/weka.jar")
+STUDY = ROOT / "pipelines" / "single_wheel_slip.yaml"
+
+#: (name, Weka scheme and options, workbench zoo model)
+SCHEMES: tuple[tuple[str, tuple[str, ...], str], ...] = (
+    ("ZeroR", ("weka.classifiers.rules.ZeroR",), "zero_r"),
+    ("OneR", ("weka.classifiers.rules.OneR", "-B", "6"), "one_r"),
+    ("J48", ("weka.classifiers.trees.J48",), "j48"),
+    ("SMO", ("weka.classifiers.functions.SMO",), "svm"),
+    ("RandomForest", ("weka.classifiers.trees.RandomForest", "-I", "100"), "random_forest"),
+    ("MultilayerPerceptron", ("weka.classifiers.functions.MultilayerPerceptron",), "mlp"),
+)
+N_FOLDS, N_REPEATS = 10, 3
+
+
+def weka_missing() -> str | None:
+    """Why the Weka side cannot run here, or None."""
+    if shutil.which("java") is None:
+        return "java is not installed (make weka)"
+    if not WEKA_JAR.exists():
+        return f"{WEKA_JAR} is not installed (make weka)"
+    return None
+
+
+def run_weka(table: Path, scheme: tuple[str, ...], work: Path) -> dict:
+    """One Experimenter run of ``scheme``: wall seconds and the per-fold percent correct."""
+    from workbench.data.arff import read_arff_text
+
+    out = work / f"weka_{scheme[0].rsplit('.', 1)[-1]}.arff"
+    cmd = ["java", "-XX:ActiveProcessorCount=1", "-cp", str(WEKA_JAR), "weka.experiment.Experiment", "-r",
+           "-L", "1", "-U", str(N_REPEATS), "-T", str(table),
+           "-D", f"weka.experiment.InstancesResultListener -O {out}",
+           "-P", "weka.experiment.CrossValidationResultProducer", "--", "-X", str(N_FOLDS),
+           "-W", "weka.experiment.ClassifierSplitEvaluator", "--", "-W", scheme[0]]
+    if len(scheme) > 1:
+        cmd += ["--", *scheme[1:]]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=work)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0 or not out.exists():
+        raise RuntimeError(f"Weka failed on {' '.join(scheme)}: {proc.stderr[-2000:]}")
+    results = read_arff_text(out.read_text(), source=str(out)).frame
+    pct = results["Percent_correct"].astype(float).to_numpy()
+    if len(pct) != N_FOLDS * N_REPEATS:
+        raise RuntimeError(f"Weka wrote {len(pct)} fold results for {scheme[0]}, expected {N_FOLDS * N_REPEATS}")
+    fit = results["Elapsed_Time_training"].astype(float).sum() + results["Elapsed_Time_testing"].astype(float).sum()
+    return {"seconds": wall, "fit_predict_seconds": float(fit), "accuracy_pct": float(np.mean(pct)),
+            "n_folds": len(pct)}
+
+
+def study_yaml(table: Path, n_jobs: int) -> str:
+    models = ", ".join(m for _, _, m in SCHEMES)
+    return (f"name: weka_side_by_side\nseed: 0\n"
+            f"data: {{source: table, path: {json.dumps(str(table))}, target: class}}\n"
+            f"splits: {{protocol: repeated_kfold, n_splits: {N_FOLDS}, n_repeats: {N_REPEATS}}}\n"
+            f"executor: {{backend: joblib, n_jobs: {n_jobs}}}\n"
+            f"stages:\n  baselines: {{models: [{models}]}}\n  significance: {{metric: accuracy}}\n")
+
+
+def run_workbench(table: Path, n_jobs: int, work: Path) -> dict:
+    """``workbench -q run`` of the generated study, cold cache: wall seconds, per-model accuracy and fit time."""
+    from workbench.config import load_study
+    from workbench.engine.runner import load_latest_manifest
+    from workbench.engine.store import ResultStore
+
+    folder = work / f"study_{n_jobs}"
+    folder.mkdir()
+    path = folder / "weka_side_by_side.yaml"
+    path.write_text(study_yaml(table, n_jobs))
+    home = folder / "home"
+    env = {**os.environ, "WORKBENCH_HOME": str(home), "PYTHONPATH": str(ROOT)}
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "workbench", "-q", "run", str(path)], cwd=folder, env=env,
+                          capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"workbench run failed: {proc.stderr[-2000:]}")
+    config = load_study(path)
+    manifest = load_latest_manifest(home, config.name)
+    key = next(s["key"] for s in manifest["stages"] if s["name"] == "significance")
+    sig = ResultStore(home / "cache").get(key)
+    models = {}
+    for label, scores in zip(sig.labels, (sig.scores[lab] for lab in sig.labels), strict=True):
+        models[label] = {"accuracy_pct": 100.0 * scores.mean("accuracy"), "n_folds": len(scores.metrics["accuracy"]),
+                         "fit_predict_seconds": float(np.sum(scores.fit_seconds) + np.sum(scores.predict_seconds))}
+    return {"seconds": wall, "models": models}
+
+
+def per_model_walls(table: Path, work: Path) -> dict:
+    """Wall seconds of cross-validating each model alone (30 folds), serial and with 2 joblib workers."""
+    from workbench.config import load_study
+    from workbench.data.sources import load_dataset
+    from workbench.data.splits import make_splits
+    from workbench.engine.executor import JoblibExecutor, SerialExecutor
+    from workbench.evaluation import cross_validate
+
+    path = work / "per_model.yaml"
+    path.write_text(study_yaml(table, 1))
+    config = load_study(path)
+    ds = load_dataset(config)
+    splits = make_splits(config.splits, ds.y, seed=config.seed, groups=ds.groups, task=ds.task)
+    out: dict[str, dict] = {}
+    for _, _, model in SCHEMES:
+        out[model] = {}
+        for workers, executor in (("1", SerialExecutor()), ("2", JoblibExecutor(n_jobs=2))):
+            t0 = time.perf_counter()
+            scores = cross_validate(model, ds, splits, executor=executor, seed=config.seed)
+            out[model][workers] = time.perf_counter() - t0
+            out[model]["accuracy_pct"] = 100.0 * scores.mean("accuracy")
+            executor.close()
+    return out
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(ROOT / "reports" / "bench" / "weka.json"))
+    ap.add_argument("--skip-weka", action="store_true", help="workbench side only (no targets checked)")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    reason = None if args.skip_weka else weka_missing()
+    if reason:
+        print(f"bench_weka skipped: {reason}")
+        out.write_text(json.dumps({"skipped": reason}, indent=2))
+        return {"skipped": reason}
+
+    from workbench.config import load_study
+    from workbench.data.export import export_dataset
+    from workbench.data.sources import load_dataset
+
+    load = os.getloadavg()
+    with tempfile.TemporaryDirectory(prefix="bench_weka_") as tmp:
+        work = Path(tmp)
+        ds = load_dataset(load_study(STUDY))
+        table = export_dataset(ds, work / "single_wheel_slip.arff", include_group=False, relation="single_wheel_slip")
+        weka = {} if args.skip_weka else {name: run_weka(table, scheme, work) for name, scheme, _ in SCHEMES}
+        wb1 = run_workbench(table, 1, work)
+        wb2 = run_workbench(table, 2, work)
+        per_model = per_model_walls(table, work)
+    rows = []
+    for name, _, model in SCHEMES:
+        w = weka.get(name, {})
+        acc = wb1["models"][model]["accuracy_pct"]
+        rows.append({
+            "model": name, "zoo": model,
+            "weka_s": w.get("seconds"), "weka_fit_predict_s": w.get("fit_predict_seconds"),
+            "workbench_1core_s": per_model[model]["1"], "workbench_2workers_s": per_model[model]["2"],
+            "workbench_1core_fit_predict_s": wb1["models"][model]["fit_predict_seconds"],
+            "weka_acc_pct": w.get("accuracy_pct"), "workbench_acc_pct": acc,
+            "acc_diff_pt": None if not w else acc - w["accuracy_pct"],
+        })
+    weka_total = sum(w["seconds"] for w in weka.values()) if weka else None
+    result = {
+        "table": {"rows": ds.n_rows, "features": len(ds.features), "classes": list(ds.classes or ())},
+        "protocol": f"{N_REPEATS} x {N_FOLDS}-fold stratified CV; Weka 3.6.14 Experimenter vs `workbench run` "
+                    "(baselines + significance), cold cache",
+        "rows": rows,
+        "weka_total_s": weka_total,
+        "workbench_run_1core_s": wb1["seconds"],
+        "workbench_run_2workers_s": wb2["seconds"],
+        "speedup_1core": None if weka_total is None else weka_total / wb1["seconds"],
+        "speedup_2workers": None if weka_total is None else weka_total / wb2["seconds"],
+        "max_abs_acc_diff_pt": None if not weka else max(abs(r["acc_diff_pt"]) for r in rows),
+        "targets": {"speedup_1core": 5.0, "speedup_2workers": 10.0, "max_abs_acc_diff_pt": 0.5},
+        "loadavg_at_start": [round(x, 2) for x in load],
+        "loadavg_at_end": [round(x, 2) for x in os.getloadavg()],
+        "cpus": os.cpu_count(),
+        "python": platform.python_version(),
+    }
+    if weka:
+        result["pass"] = bool(result["speedup_1core"] >= 5 and result["speedup_2workers"] >= 10
+                              and result["max_abs_acc_diff_pt"] <= 0.5)
+    out.write_text(json.dumps(result, indent=2))
+    _print(result)
+    return result
+
+
+def _print(r: dict) -> None:
+    def f(x, spec=".1f"):
+        return "-" if x is None else format(x, spec)
+
+    print(f"table: {r['table']['rows']} rows x {r['table']['features']} features, {len(r['table']['classes'])} classes; "
+          f"{r['protocol']}")
+    print(f"{'model':<22}{'Weka s':>9}{'wb 1c s':>9}{'wb 2w s':>9}{'Weka %':>9}{'wb %':>9}{'diff':>8}")
+    for row in r["rows"]:
+        print(f"{row['model']:<22}{f(row['weka_s']):>9}{f(row['workbench_1core_s']):>9}"
+              f"{f(row['workbench_2workers_s']):>9}{f(row['weka_acc_pct'], '.2f'):>9}"
+              f"{f(row['workbench_acc_pct'], '.2f'):>9}{f(row['acc_diff_pt'], '+.2f'):>8}")
+    print(f"total: Weka {f(r['weka_total_s'])} s; `workbench run` {f(r['workbench_run_1core_s'])} s on 1 core "
+          f"({f(r['speedup_1core'])}x), {f(r['workbench_run_2workers_s'])} s with 2 workers ({f(r['speedup_2workers'])}x); "
+          f"load {r['loadavg_at_start']} -> {r['loadavg_at_end']}" + (f"; pass: {r['pass']}" if "pass" in r else ""))
+
+
+if __name__ == "__main__":
+    main()
