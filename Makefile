@@ -42,7 +42,7 @@ test: setup browser weka
 test-fast: setup
 	$(PY) -m pytest -m "not slow" $(PYTEST_ARGS)
 
-bench: setup
+bench: setup weka
 	$(PY) tests/bench/run_all.py
 
 lint: setup
