@@ -3,10 +3,8 @@
 import numpy as np
 import pytest
 from sklearn.gaussian_process import GaussianProcessRegressor
-from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Matern, WhiteKernel
 from sklearn.utils.estimator_checks import parametrize_with_checks
-
-from sklearn.gaussian_process.kernels import Matern
 
 from workbench.estimators.gpr import FastGPRegressor, _se_white_objective, default_kernel, kd_tree_blocks
 

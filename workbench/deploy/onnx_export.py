@@ -60,10 +60,11 @@ from sklearn.ensemble import (
 from sklearn.pipeline import Pipeline
 from sklearn.tree import DecisionTreeClassifier, DecisionTreeRegressor
 
-from workbench.deploy.onnx_pairwise_svm import register as register_pairwise_svm
+from workbench.deploy.onnx_pairwise_svm import register as register_zoo_converters
 from workbench.deploy.predict import final_step
-from workbench.estimators.pairwise_svm import PairwiseLinearSVC
 from workbench.errors import UserError, WorkbenchError
+from workbench.estimators.batched_mlp import BatchedMLPClassifier
+from workbench.estimators.pairwise_svm import PairwiseLinearSVC
 from workbench.evaluation.models import model_label
 
 __all__ = ["PROBA_TOLERANCE", "VALUE_TOLERANCE", "OnnxParityError", "check_parity", "export_onnx", "onnx_session", "to_onnx"]
@@ -78,9 +79,9 @@ _TREES = (DecisionTreeClassifier, DecisionTreeRegressor, RandomForestClassifier,
           ExtraTreesClassifier, HistGradientBoostingClassifier, HistGradientBoostingRegressor)
 
 
-register_pairwise_svm()  # the zoo's svm: skl2onnx's one-vs-one graph (workbench.deploy.onnx_pairwise_svm)
+register_zoo_converters()  # the zoo's svm and mlp classes (workbench.deploy.onnx_pairwise_svm)
 #: The workbench's own estimators that convert anyway (a registered skl2onnx converter).
-_CONVERTIBLE_OWN = (PairwiseLinearSVC,)
+_CONVERTIBLE_OWN = (PairwiseLinearSVC, BatchedMLPClassifier)
 
 
 class OnnxParityError(WorkbenchError):

@@ -1,4 +1,4 @@
-"""skl2onnx converter for the zoo's ``svm`` (:class:`~workbench.estimators.pairwise_svm.PairwiseLinearSVC`).
+"""skl2onnx converters for the zoo's ``svm`` (:class:`~workbench.estimators.pairwise_svm.PairwiseLinearSVC`) and ``mlp``.
 
 The estimator is a scikit-learn ``OneVsOneClassifier`` of ``LinearSVC``s, so skl2onnx's own
 one-vs-one converter builds the graph (every pairwise decision value, the votes plus normalised
@@ -15,9 +15,11 @@ from types import SimpleNamespace
 import numpy as np
 from skl2onnx import update_registered_converter
 from skl2onnx.common.data_types import Int64TensorType
+from skl2onnx.operator_converters.multilayer_perceptron import convert_sklearn_mlp_classifier
 from skl2onnx.operator_converters.one_vs_one_classifier import convert_one_vs_one_classifier
 from skl2onnx.shape_calculators.linear_classifier import calculate_linear_classifier_output_shapes
 
+from workbench.estimators.batched_mlp import BatchedMLPClassifier
 from workbench.estimators.pairwise_svm import PairwiseLinearSVC
 
 ALIAS = "WorkbenchPairwiseLinearSVC"
@@ -44,7 +46,13 @@ def convert_pairwise_linear_svc(scope, operator, container) -> None:
 
 
 def register() -> None:
-    """Make :func:`skl2onnx.convert_sklearn` convert :class:`PairwiseLinearSVC` (idempotent)."""
+    """Make :func:`skl2onnx.convert_sklearn` convert :class:`PairwiseLinearSVC` and the zoo's ``mlp``
+    (:class:`~workbench.estimators.batched_mlp.BatchedMLPClassifier`, an ``MLPClassifier``: its converter applies
+    as it is). Idempotent."""
+    update_registered_converter(BatchedMLPClassifier, "WorkbenchBatchedMLPClassifier",
+                                calculate_linear_classifier_output_shapes, convert_sklearn_mlp_classifier,
+                                options={"zipmap": [False, True, "columns"], "nocl": [False, True],
+                                         "output_class_labels": [False, True]})
     update_registered_converter(PairwiseLinearSVC, ALIAS, calculate_linear_classifier_output_shapes,
                                 convert_pairwise_linear_svc, options={"zipmap": [True, False, "columns"],
                                                                       "nocl": [True, False]})

@@ -16,7 +16,10 @@ estimator through ``set_params``. Defaults follow Weka where paper 001 used Weka
   at a fraction of the cost (libsvm's kernel solver grows with rows squared).
 - ``mlp``: one hidden layer of (n_features + n_classes) / 2 sigmoid units on standardised inputs
   (Weka's 'a' default). Trained with Adam and early stopping rather than Weka's 500 epochs of
-  plain back-propagation, to keep 10x10 CV affordable.
+  plain back-propagation, to keep 10x10 CV affordable; mini-batches of 1,000 rows at learning
+  rate 0.05 (on the single-wheel table, 3 folds: 0.29 CPU s per fit against 1.02 s with
+  batches of 200 at 0.01, accuracy 79.28 % against 79.25 %); smaller tables train in one batch
+  (:class:`~workbench.estimators.batched_mlp.BatchedMLPClassifier`).
 - ``random_forest``: 100 trees (Weka 3.8's default), all features considered at sqrt(p).
 - ``zero_r_regressor`` / ``median_regressor``: the regression baselines, predicting the training
   fold's mean (Weka's ZeroR for a numeric class) or median (the MAE-optimal constant):
@@ -36,7 +39,7 @@ from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassif
 from sklearn.linear_model import LogisticRegression, Ridge
 from sklearn.naive_bayes import GaussianNB
 from sklearn.neighbors import KNeighborsClassifier, KNeighborsRegressor
-from sklearn.neural_network import MLPClassifier, MLPRegressor
+from sklearn.neural_network import MLPRegressor
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import MinMaxScaler, StandardScaler
 from sklearn.svm import SVC, SVR
@@ -66,6 +69,12 @@ def _pairwise_linear_svc(seed: int) -> BaseEstimator:
     from workbench.estimators.pairwise_svm import PairwiseLinearSVC
 
     return PairwiseLinearSVC(C=1.0, random_state=seed)
+
+
+def _batched_mlp() -> type:
+    from workbench.estimators.batched_mlp import BatchedMLPClassifier
+
+    return BatchedMLPClassifier
 
 
 def _gpr(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
@@ -111,10 +120,11 @@ ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
     "svm_rbf": (lambda p, k, s: _scaled(SVC(kernel="rbf", C=1.0, gamma="scale", random_state=s)), "classification"),
     "mlp": (
         lambda p, k, s: _scaled(
-            MLPClassifier(
+            _batched_mlp()(
                 hidden_layer_sizes=(max(1, (p + k) // 2),),
                 activation="logistic",
-                learning_rate_init=0.01,
+                learning_rate_init=0.05,
+                batch_size=1000,
                 early_stopping=True,
                 max_iter=300,
                 random_state=s,
