@@ -115,6 +115,8 @@ def run_workbench(table: Path, n_jobs: int, work: Path) -> dict:
     path.write_text(study_yaml(table, n_jobs))
     home = folder / "home"
     env = {**os.environ, "WORKBENCH_HOME": str(home), "PYTHONPATH": str(ROOT)}
+    if n_jobs == 1:  # one core: no BLAS/OpenMP threads either (2 workers: loky gives each worker one)
+        env.update({k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")})
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "workbench", "-q", "run", str(path)], cwd=folder, env=env,
                           capture_output=True, text=True)
@@ -134,6 +136,8 @@ def run_workbench(table: Path, n_jobs: int, work: Path) -> dict:
 
 def per_model_walls(table: Path, work: Path) -> dict:
     """Wall seconds of cross-validating each model alone (30 folds), serial and with 2 joblib workers."""
+    from threadpoolctl import threadpool_limits
+
     from workbench.config import load_study
     from workbench.data.sources import load_dataset
     from workbench.data.splits import make_splits
@@ -149,9 +153,10 @@ def per_model_walls(table: Path, work: Path) -> dict:
     for _, _, model in SCHEMES:
         out[model] = {}
         for workers, executor in (("1", SerialExecutor()), ("2", JoblibExecutor(n_jobs=2))):
-            t0 = time.perf_counter()
-            scores = cross_validate(model, ds, splits, executor=executor, seed=config.seed)
-            out[model][workers] = time.perf_counter() - t0
+            with threadpool_limits(1 if workers == "1" else None):
+                t0 = time.perf_counter()
+                scores = cross_validate(model, ds, splits, executor=executor, seed=config.seed)
+                out[model][workers] = time.perf_counter() - t0
             out[model]["accuracy_pct"] = 100.0 * scores.mean("accuracy")
             executor.close()
     return out
@@ -161,10 +166,12 @@ def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "reports" / "bench" / "weka.json"))
     ap.add_argument("--skip-weka", action="store_true", help="workbench side only (no targets checked)")
+    ap.add_argument("--weka-from", type=Path, help="reuse the Weka rows of an earlier weka.json (re-running the "
+                    "workbench side only; the result says so)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    reason = None if args.skip_weka else weka_missing()
+    reason = None if args.skip_weka or args.weka_from else weka_missing()
     if reason:
         print(f"bench_weka skipped: {reason}")
         out.write_text(json.dumps({"skipped": reason}, indent=2))
@@ -179,7 +186,14 @@ def main(argv: list[str] | None = None) -> dict:
         work = Path(tmp)
         ds = load_dataset(load_study(STUDY))
         table = export_dataset(ds, work / "single_wheel_slip.arff", include_group=False, relation="single_wheel_slip")
-        weka = {} if args.skip_weka else {name: run_weka(table, scheme, work) for name, scheme, _ in SCHEMES}
+        if args.weka_from:
+            earlier = json.loads(args.weka_from.read_text())
+            weka = {r["model"]: {"seconds": r["weka_s"], "fit_predict_seconds": r["weka_fit_predict_s"],
+                                 "accuracy_pct": r["weka_acc_pct"]} for r in earlier["rows"]}
+        elif args.skip_weka:
+            weka = {}
+        else:
+            weka = {name: run_weka(table, scheme, work) for name, scheme, _ in SCHEMES}
         wb1 = run_workbench(table, 1, work)
         wb2 = run_workbench(table, 2, work)
         per_model = per_model_walls(table, work)
@@ -208,6 +222,7 @@ def main(argv: list[str] | None = None) -> dict:
         "speedup_2workers": None if weka_total is None else weka_total / wb2["seconds"],
         "max_abs_acc_diff_pt": None if not weka else max(abs(r["acc_diff_pt"]) for r in rows),
         "targets": {"speedup_1core": 5.0, "speedup_2workers": 10.0, "max_abs_acc_diff_pt": 0.5},
+        "weka_from": str(args.weka_from) if args.weka_from else None,
         "loadavg_at_start": [round(x, 2) for x in load],
         "loadavg_at_end": [round(x, 2) for x in os.getloadavg()],
         "cpus": os.cpu_count(),
