@@ -94,16 +94,16 @@ def run_weka(table: Path, scheme: tuple[str, ...], work: Path) -> dict:
             "n_folds": len(pct)}
 
 
-def study_yaml(table: Path, n_jobs: int) -> str:
+def study_yaml(table: Path, n_jobs: int, target: str) -> str:
     models = ", ".join(m for _, _, m in SCHEMES)
     return (f"name: weka_side_by_side\nseed: 0\n"
-            f"data: {{source: table, path: {json.dumps(str(table))}, target: class}}\n"
+            f"data: {{source: table, path: {json.dumps(str(table))}, target: {target}}}\n"
             f"splits: {{protocol: repeated_kfold, n_splits: {N_FOLDS}, n_repeats: {N_REPEATS}}}\n"
             f"executor: {{backend: joblib, n_jobs: {n_jobs}}}\n"
             f"stages:\n  baselines: {{models: [{models}]}}\n  significance: {{metric: accuracy}}\n")
 
 
-def run_workbench(table: Path, n_jobs: int, work: Path) -> dict:
+def run_workbench(table: Path, n_jobs: int, work: Path, target: str) -> dict:
     """``workbench -q run`` of the generated study, cold cache: wall seconds, per-model accuracy and fit time."""
     from workbench.config import load_study
     from workbench.engine.runner import load_latest_manifest
@@ -112,7 +112,7 @@ def run_workbench(table: Path, n_jobs: int, work: Path) -> dict:
     folder = work / f"study_{n_jobs}"
     folder.mkdir()
     path = folder / "weka_side_by_side.yaml"
-    path.write_text(study_yaml(table, n_jobs))
+    path.write_text(study_yaml(table, n_jobs, target))
     home = folder / "home"
     env = {**os.environ, "WORKBENCH_HOME": str(home), "PYTHONPATH": str(ROOT)}
     if n_jobs == 1:  # one core: no BLAS/OpenMP threads either (2 workers: loky gives each worker one)
@@ -134,7 +134,7 @@ def run_workbench(table: Path, n_jobs: int, work: Path) -> dict:
     return {"seconds": wall, "models": models}
 
 
-def per_model_walls(table: Path, work: Path) -> dict:
+def per_model_walls(table: Path, work: Path, target: str) -> dict:
     """Wall seconds of cross-validating each model alone (30 folds), serial and with 2 joblib workers."""
     from threadpoolctl import threadpool_limits
 
@@ -145,7 +145,7 @@ def per_model_walls(table: Path, work: Path) -> dict:
     from workbench.evaluation import cross_validate
 
     path = work / "per_model.yaml"
-    path.write_text(study_yaml(table, 1))
+    path.write_text(study_yaml(table, 1, target))
     config = load_study(path)
     ds = load_dataset(config)
     splits = make_splits(config.splits, ds.y, seed=config.seed, groups=ds.groups, task=ds.task)
@@ -194,9 +194,9 @@ def main(argv: list[str] | None = None) -> dict:
             weka = {}
         else:
             weka = {name: run_weka(table, scheme, work) for name, scheme, _ in SCHEMES}
-        wb1 = run_workbench(table, 1, work)
-        wb2 = run_workbench(table, 2, work)
-        per_model = per_model_walls(table, work)
+        wb1 = run_workbench(table, 1, work, ds.target)
+        wb2 = run_workbench(table, 2, work, ds.target)
+        per_model = per_model_walls(table, work, ds.target)
     rows = []
     for name, _, model in SCHEMES:
         w = weka.get(name, {})
