@@ -230,16 +230,13 @@ def cmd_list(args) -> int:
 
 
 def cmd_data_export(args) -> int:
-    from workbench.config import load_study
     from workbench.data.export import export_dataset, export_format
-    from workbench.data.sources import load_dataset
-    from workbench.engine.runner import default_workdir
-    from workbench.engine.store import ResultStore
+    from workbench.study import Study
 
     out = Path(args.out)
     fmt = export_format(args.format, out)  # a bad format fails before the data is built
-    config = load_study(args.study)
-    dataset = load_dataset(config, store=ResultStore(default_workdir() / "cache"))
+    study = Study.open(args.study)
+    config, dataset = study.config, study.dataset  # the dataset through the study's cache
     path = export_dataset(dataset, out, fmt=fmt, include_group=not args.no_group, relation=config.name)
     group = f", group {dataset.group!r}" if dataset.group and not args.no_group else ""
     _say(args, f"wrote {dataset.n_rows} rows ({len(dataset.features)} features{group}, label {dataset.target!r} "

@@ -44,7 +44,7 @@ def main() -> dict:
         "load_average": list(os.getloadavg()),
     }
     study = ROOT / "pipelines" / "borealtc_terrain.yaml"
-    from workbench.config import load_study
+    from workbench.study import load_study
     from workbench.data.sources import load_dataset
 
     config = load_study(study)

@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from workbench.cli import main
-from workbench.config import load_study
+from workbench.study import load_study
 from workbench.data.arff import read_arff_text, write_arff
 from workbench.data.export import export_dataset, export_format, modelling_frame
 from workbench.data.io import load_table

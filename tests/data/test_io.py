@@ -369,7 +369,7 @@ def test_other_classes_drop_restricts_to_listed_classes_and_counts_the_rest(tmp_
 
 
 def test_other_classes_drop_through_a_study_file(tmp_path):
-    from workbench.config import load_study
+    from workbench.study import load_study
     from workbench.data.sources import load_dataset
 
     rng = np.random.default_rng(0)
