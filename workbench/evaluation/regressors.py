@@ -22,6 +22,7 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVR
 
+from workbench.engine.fingerprint import hash_json
 from workbench.engine.stage import StageParams
 from workbench.errors import ConfigError
 from workbench.estimators.gpr import FastGPRegressor
@@ -94,6 +95,12 @@ class RegressorSpec(StageParams):
             if spec.task != "regression":
                 raise ValueError(f"regressors.estimator {self.estimator!r} is a zoo classifier, not a regressor")
         return self
+
+    @property
+    def identity(self) -> str:
+        """SHA-256 of kind, estimator, params and grid -- not the display label (seeds are keyed on it)."""
+        return hash_json({"kind": self.kind, "estimator": self.estimator, "params": self.params,
+                          "grid": None if self.grid is None else {k: list(v) for k, v in self.grid.items()}})
 
     @property
     def display(self) -> str:

@@ -67,7 +67,7 @@ from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import ModelSpec, model_label
 from workbench.evaluation.cross_validation import discretise_codes, fold_seed
-from workbench.evaluation.models import coerce_models
+from workbench.evaluation.models import coerce_models, model_identity
 from workbench.evaluation.regressors import (
     BASELINE_REGRESSORS,
     KernelSpec,
@@ -87,6 +87,7 @@ from workbench.stages._regcls_results import (
     paired_tests,
     regressor_run,
 )
+from workbench.stages.context import StageContext
 from workbench.stats import classification_scores, regression_scores
 from workbench.stats.metrics import UNDEFINED_KAPPA
 
@@ -248,7 +249,7 @@ def _subsets(features, params, wrapper) -> list[tuple[str, ...]]:
 
 
 @stage("regression_vs_classification", version=1, params=RegressionVsClassificationParams)
-def regression_vs_classification(ctx, params: RegressionVsClassificationParams, *,
+def regression_vs_classification(ctx: StageContext, params: RegressionVsClassificationParams, *,
                                  wrapper_selection: Any = None) -> RegressionVsClassificationResult:
     """GPR/SVR/KRR discretised vs classifiers under hold-out, repeated CV and leave-runs-out (paper 000)."""
     ds = _class_dataset(ctx.dataset, params)
@@ -277,7 +278,7 @@ def regression_vs_classification(ctx, params: RegressionVsClassificationParams, 
     for pname, (splits, _) in plan.items():
         for spec in main_specs:
             for i, fold in enumerate(splits.folds):
-                seed = fold_seed(ctx.seed, f"{pname}/{spec.display}", i)
+                seed = fold_seed(ctx.seed, f"{pname}/{model_identity(spec)}", i)
                 jobs.append(RegJob(spec, settings, X, y_cont, fold.train, fold.test, seed, True))
                 index.append(("main", pname, i))
     ablation_jobs: list[tuple[str, tuple[str, ...]]] = []
@@ -295,7 +296,7 @@ def regression_vs_classification(ctx, params: RegressionVsClassificationParams, 
         for spec in params.regressors:
             for subset in subsets:
                 cols = [features.index(f) for f in subset]
-                seed = fold_seed(ctx.seed, f"ablation/{spec.display}/{'+'.join(subset)}", 0)
+                seed = fold_seed(ctx.seed, f"ablation/{model_identity(spec)}/{'+'.join(subset)}", 0)
                 jobs.append(RegJob(spec, settings, X[:, cols], y_cont, train, fold.test, seed, False))
                 index.append(("ablation", spec.display, len(ablation_jobs)))
                 ablation_jobs.append((spec.display, subset))

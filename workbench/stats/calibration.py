@@ -27,6 +27,8 @@ import numpy as np
 import pandas as pd
 from scipy.stats import norm
 
+from workbench.stats.gaussian import gaussian_class_probabilities
+
 RELIABILITY_COLUMNS = ["class", "bin", "lo", "hi", "count", "mean_predicted", "observed_frequency"]
 
 
@@ -53,18 +55,10 @@ def mean_nlpd(y: np.ndarray, mu: np.ndarray, sigma: np.ndarray) -> float:
 def class_probabilities(mu: np.ndarray, sigma: np.ndarray, edges: tuple[float, ...]) -> np.ndarray:
     """``P[i, c] = Phi((hi_c - mu_i) / sigma_i) - Phi((lo_c - mu_i) / sigma_i)``; the outer edges are +/-inf.
 
-    Rows sum to one. A zero ``sigma`` gives the indicator of the class ``mu`` falls in (lower
-    edge inclusive, as :func:`workbench.estimators.discretise`).
+    The one implementation is :func:`workbench.stats.gaussian.gaussian_class_probabilities` (rows sum
+    to one; a zero ``sigma`` gives the indicator of the class ``mu`` falls in, lower edge inclusive).
     """
-    mu = np.asarray(mu, float)[:, None]
-    sigma = np.asarray(sigma, float)[:, None]
-    cuts = np.concatenate([[-np.inf], np.asarray(edges, float), [np.inf]])[None, :]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = (cuts - mu) / sigma
-    z = np.where(sigma > 0, z, np.where(cuts > mu, np.inf, -np.inf))  # P(slip < cut), cut > mu
-    z[:, 0], z[:, -1] = -np.inf, np.inf
-    cdf = norm.cdf(z)
-    return np.diff(cdf, axis=1)
+    return gaussian_class_probabilities(mu, sigma, edges)
 
 
 def reliability_table(prob: np.ndarray, observed: np.ndarray, labels: tuple[str, ...], n_bins: int) -> pd.DataFrame:
