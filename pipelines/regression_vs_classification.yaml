@@ -36,3 +36,9 @@ stages:
     ablation: true
     torque_features: [torque_abs]
     ablation_max_train: 3000
+    # max_train_rows (off here): a seeded cap on every fit's training rows, the same for every model.
+    # Measured on the hold-out fold (8,803 training rows, 2 workers, machine load ~18): a cap of 4,000
+    # cuts the fold's wall time 2.8x (650 -> 231 s) but costs the regressors 0.8-1.2 accuracy points
+    # (GPR 80.0 -> 79.2 %, SVR 80.7 -> 79.5 %, KRR 81.0 -> 79.9 %; SVC -0.2), outside a 0.5-point
+    # tolerance, so the paper's full training set is kept.
+    max_train_rows: null
