@@ -85,19 +85,20 @@ def misleading_figure_warnings(config) -> list[dict]:
 def cmd_run(args) -> int:
     from workbench.study import Study, load_study
 
-    config = load_study(args.study)
-    only = [s.strip() for s in args.stages.split(",") if s.strip()] if args.stages else None
-    progress = _progress(args)
+    progress = _progress(args)  # first: off a terminal, loading the study and the summary are not silent either
     try:
+        config = load_study(args.study)
+        only = [s.strip() for s in args.stages.split(",") if s.strip()] if args.stages else None
         outcome = Study(config).run(only=only, force=args.force, progress=progress)
+        for rec in outcome.records:
+            _say(args, f"  {rec.name:<28} {'cached' if rec.cache_hit else 'ran':<7} {rec.seconds:8.2f} s")
+        _say(args, f"study '{config.name}' done in {outcome.manifest['total_seconds']:.1f} s; manifest "
+                   f"{outcome.manifest_path}")
+        from workbench.report.summary import run_summary, summary_text
+
+        _say(args, summary_text(run_summary(outcome, getattr(args, "out", "reports"))))
     finally:
         progress.close()
-    for rec in outcome.records:
-        _say(args, f"  {rec.name:<28} {'cached' if rec.cache_hit else 'ran':<7} {rec.seconds:8.2f} s")
-    _say(args, f"study '{config.name}' done in {outcome.manifest['total_seconds']:.1f} s; manifest {outcome.manifest_path}")
-    from workbench.report.summary import run_summary, summary_text
-
-    _say(args, summary_text(run_summary(outcome, getattr(args, "out", "reports"))))
     if args.report:
         return cmd_report(args)
     return 0
