@@ -68,7 +68,16 @@ class LabelConfig(Strict):
         return self
 
 
-class SimulatedSingleWheel(Strict):
+class Source(Strict):
+    """Base of the data sources: each declares whether it computes features by a recipe."""
+
+    @property
+    def feature_recipe(self) -> FeatureRecipe | None:
+        """The recipe by which this source turns raw streams into features; None for a feature table."""
+        return None
+
+
+class SimulatedSingleWheel(Source):
     """The built-in terramechanics simulator of the MIT single-wheel testbed (simulated data)."""
 
     source: Literal["simulated_single_wheel"]
@@ -81,8 +90,12 @@ class SimulatedSingleWheel(Strict):
     features: FeatureRecipe = FeatureRecipe()
     labels: LabelConfig = LabelConfig()
 
+    @property
+    def feature_recipe(self) -> FeatureRecipe | None:
+        return self.features
 
-class TableSource(Strict):
+
+class TableSource(Source):
     """A feature table supplied by the user: CSV, Parquet or ARFF."""
 
     source: Literal["table"]
@@ -213,7 +226,7 @@ class WindowSpec(Strict):
 WindowFeature = Literal["mean", "std", "min", "max", "skew", "kurtosis", "rms", "welch_bands", "spectral_centroid"]
 
 
-class RawRunsSource(Strict):
+class RawRunsSource(Source):
     """Multi-rate raw robot logs: one folder per class, several streams per run (e.g. BorealTC)."""
 
     source: Literal["raw_runs"]
@@ -274,7 +287,7 @@ class RawRunsSource(Strict):
         return self
 
 
-class SimulatedRover(Strict):
+class SimulatedRover(Source):
     """The built-in six-wheel rover simulator of paper 002's ground tests (simulated data)."""
 
     source: Literal["simulated_rover"]

@@ -160,6 +160,61 @@ def window_statistics(x: np.ndarray, n_window: int, stats: tuple[str, ...] = WIN
     return {s: out[s] for s in stats}
 
 
+#: The |T| feature (paper 000 eq. 23); its name is the same in the table and in a study.
+TORQUE_ABS = "torque_abs"
+
+
+def variance_column(signal: str) -> str:
+    """The feature table's column of the sliding variance of raw column ``signal``: ``<signal>_var``."""
+    return f"{signal}_var"
+
+
+def variance_feature(signal: str) -> str:
+    """A study's (and a model's) name for the sliding variance of ``signal``: ``var_<signal>``."""
+    return f"var_{signal}"
+
+
+@dataclass(frozen=True)
+class StudyFeatures:
+    """A study's feature list (``data.features.features``) read as a recipe.
+
+    Attributes
+    ----------
+    abs_torque : bool
+        Whether ``torque_abs`` is listed.
+    variance_signals : tuple of str
+        The raw columns ``<col>`` of every listed ``var_<col>``, in order.
+    names : dict
+        Feature-table column (``accel_x_var``) -> study feature name (``var_accel_x``).
+    """
+
+    abs_torque: bool
+    variance_signals: tuple[str, ...]
+    names: dict[str, str]
+
+
+def parse_study_features(features: tuple[str, ...] | list[str]) -> StudyFeatures:
+    """Read ``torque_abs`` / ``var_<raw column>`` names into a recipe (the one place the naming is parsed).
+
+    Raises
+    ------
+    DataError
+        A name that is neither ``torque_abs`` nor ``var_<raw column>``.
+    """
+    signals: list[str] = []
+    for feat in features:
+        if feat == TORQUE_ABS:
+            continue
+        if not feat.startswith("var_") or feat == "var_":
+            raise DataError(
+                f"data.features.features: unknown feature {feat!r}; expected {TORQUE_ABS!r} or 'var_<raw column>' "
+                "(e.g. var_accel_x, var_gyro_y, var_accel_z)"
+            )
+        signals.append(feat.removeprefix("var_"))
+    names = {variance_column(s): variance_feature(s) for s in signals}
+    return StudyFeatures(abs_torque=TORQUE_ABS in features, variance_signals=tuple(signals), names=names)
+
+
 @dataclass(frozen=True)
 class FeatureConfig:
     """What :func:`build_feature_table` computes.
@@ -195,7 +250,7 @@ class FeatureConfig:
 
     def feature_names(self) -> list[str]:
         names = ["torque_abs"] if self.abs_torque else []
-        names += [f"{c}_var" for c in self.variance_signals]
+        names += [variance_column(c) for c in self.variance_signals]
         names += [f"{c}_{s}" for c in self.stats_signals for s in self.stats]
         return names
 
@@ -236,7 +291,7 @@ def build_feature_table(runs: list[pd.DataFrame] | pd.DataFrame, feature_config:
         if cfg.abs_torque:
             cols["torque_abs"] = np.abs(df["torque"].to_numpy(dtype=float))[n - 1:]
         for c in cfg.variance_signals:
-            cols[f"{c}_var"] = sliding_variance(df[c].to_numpy(dtype=float), n)
+            cols[variance_column(c)] = sliding_variance(df[c].to_numpy(dtype=float), n)
         for c in cfg.stats_signals:
             for s, v in window_statistics(df[c].to_numpy(), n, cfg.stats, fs=cfg.fs, band=cfg.band).items():
                 cols[f"{c}_{s}"] = v

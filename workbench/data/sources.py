@@ -127,7 +127,7 @@ def load_dataset(config, store=None) -> Dataset:
 def simulated_single_wheel(data, *, seed: int) -> Dataset:
     """Simulate the testbed and build the paper-000 feature table with slip classes."""
     from workbench.data.cleaning import drop_out_of_range_slip
-    from workbench.data.features import FeatureConfig, build_feature_table
+    from workbench.data.features import FeatureConfig, build_feature_table, parse_study_features
     from workbench.data.labels import LabelConfig, slip_classes
     from workbench.sim.single_wheel import SimOptions, simulate_runs
 
@@ -138,23 +138,13 @@ def simulated_single_wheel(data, *, seed: int) -> Dataset:
     runs = simulate_runs(n_runs=data.runs, seed=sim_seed, **options)
     from workbench.data.window_tensor import trailing_tensor
     recipe = data.features
-    variance_signals = []
-    names = {}
-    for feat in recipe.features:
-        if feat == "torque_abs":
-            continue
-        if not feat.startswith("var_"):
-            raise DataError(
-                f"data.features.features: unknown feature {feat!r}; expected 'torque_abs' or 'var_<raw column>' "
-                "(e.g. var_accel_x, var_gyro_y, var_accel_z)"
-            )
-        variance_signals.append(feat.removeprefix("var_"))
-        names[f"{feat.removeprefix('var_')}_var"] = feat
+    parsed = parse_study_features(recipe.features)
+    names = parsed.names
     labels = LabelConfig(edges=tuple(data.labels.edges), names=tuple(data.labels.names), embedded=True)
     fcfg = FeatureConfig(
         n_window=recipe.variance_window,
-        abs_torque="torque_abs" in recipe.features,
-        variance_signals=tuple(variance_signals),
+        abs_torque=parsed.abs_torque,
+        variance_signals=parsed.variance_signals,
         labels=labels,
     )
     table = build_feature_table(runs, fcfg).rename(columns=names)
@@ -162,7 +152,7 @@ def simulated_single_wheel(data, *, seed: int) -> Dataset:
     slip_raw = table["slip"].to_numpy(dtype=float)
     table, n_dropped = drop_out_of_range_slip(table)
     # The raw window behind every kept row (the recipe's raw signals over the same trailing window).
-    raw_channels = (("torque",) if "torque_abs" in recipe.features else ()) + tuple(variance_signals)
+    raw_channels = (("torque",) if parsed.abs_torque else ()) + parsed.variance_signals
     windows = trailing_tensor(runs, raw_channels, recipe.variance_window, rate=100.0,
                               keep=(slip_raw >= 0) & (slip_raw <= 100))
     embedded = (table["label"].astype(str) == "embedded").to_numpy()

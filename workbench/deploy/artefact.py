@@ -397,8 +397,8 @@ def export_decision(path: str | Path, decision: Any, dataset: Any, *, config: An
 
     Reads ``decision.estimator``, ``.features``, ``.spec``, ``.test_metrics`` / ``.cv_summary``;
     classes, edges, task and fingerprint come from the study's ``dataset``, the feature recipe
-    from ``config.data.features`` when the data source is the simulated testbed (a user's
-    feature table has no recipe: the artefact then predicts feature tables only).
+    from ``config.data.feature_recipe`` when the source declares one (a user's feature table has
+    none: the artefact then predicts feature tables only).
     """
     recipe = None
     data = getattr(config, "data", None)
@@ -407,8 +407,8 @@ def export_decision(path: str | Path, decision: Any, dataset: Any, *, config: An
         # A raw-window model reads [features | window]: its window columns are named <channel>@<k>
         # (workbench.deploy.window_stream reads the layout back); it has no variance recipe.
         features = features + dataset.windows.names()
-    elif data is not None and getattr(data, "source", None) == "simulated_single_wheel":
-        recipe = recipe_from_feature_recipe(data.features)
+    elif data is not None and data.feature_recipe is not None:  # the source declares its recipe
+        recipe = recipe_from_feature_recipe(data.feature_recipe)
     metrics = {"cv": dict(getattr(decision, "cv_summary", {}) or {}),
                "test": dict(decision.test_metrics) if getattr(decision, "test_metrics", None) else None,
                "metric": getattr(decision, "metric", None), "chosen": getattr(decision, "chosen", None)}

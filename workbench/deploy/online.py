@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from workbench.data.features import variance_column
 from workbench.deploy.fast_path import compile_row_predictor
 from workbench.errors import ArtefactError, DataError
 
@@ -155,7 +156,7 @@ class OnlineSlipEstimator:
         if recipe.abs_torque:
             slots[recipe.feature_name("torque_abs")] = ("torque", 0)
         for j, sig in enumerate(recipe.variance_signals):
-            slots[recipe.feature_name(f"{sig}_var")] = ("var", j)
+            slots[recipe.feature_name(variance_column(sig))] = ("var", j)
         missing = [f for f in model.features if f not in slots]
         if missing:
             raise ArtefactError(f"the model's recipe does not produce feature(s) {missing}", source=model.source)

@@ -11,6 +11,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from workbench.data.features import TORQUE_ABS, parse_study_features, variance_column
 from workbench.errors import ArtefactError
 
 
@@ -56,7 +57,7 @@ class FeatureRecipeSpec:
 
     def batch_names(self) -> list[str]:
         """Column names :func:`~workbench.data.features.build_feature_table` produces, in its order."""
-        return (["torque_abs"] if self.abs_torque else []) + [f"{c}_var" for c in self.variance_signals]
+        return ([TORQUE_ABS] if self.abs_torque else []) + [variance_column(c) for c in self.variance_signals]
 
     def feature_name(self, batch_name: str) -> str:
         return self.names.get(batch_name, batch_name)
@@ -72,9 +73,9 @@ def recipe_from_feature_recipe(recipe) -> dict[str, Any]:
     Mirrors :func:`workbench.data.sources.simulated_single_wheel`: ``var_<col>`` is the sliding
     variance of raw column ``<col>`` (batch name ``<col>_var``), ``torque_abs`` is ``|T|``.
     """
-    signals = [f.removeprefix("var_") for f in recipe.features if f.startswith("var_")]
-    return {"n_window": int(recipe.variance_window), "abs_torque": "torque_abs" in recipe.features,
-            "variance_signals": signals, "names": {f"{s}_var": f"var_{s}" for s in signals}, "fs": 100.0}
+    parsed = parse_study_features(recipe.features)
+    return {"n_window": int(recipe.variance_window), "abs_torque": parsed.abs_torque,
+            "variance_signals": list(parsed.variance_signals), "names": dict(parsed.names), "fs": 100.0}
 
 
 @dataclass(frozen=True)

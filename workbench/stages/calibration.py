@@ -13,14 +13,14 @@ from dataclasses import dataclass
 
 import pandas as pd
 
+from workbench.data.features import TORQUE_ABS, variance_column, variance_feature
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation.calibration import PAPER_FIGURES, calibration_table
 from workbench.stages.context import StageContext
 
-#: study feature name -> the calibration module's name for it
-_NAMES = {"torque_abs": "torque_abs", "var_accel_x": "accel_x_var", "var_gyro_y": "gyro_y_var",
-          "var_accel_z": "accel_z_var"}
+#: study feature name -> the calibration module's (feature-table) name for it
+_NAMES = {TORQUE_ABS: TORQUE_ABS, **{variance_feature(s): variance_column(s) for s in ("accel_x", "gyro_y", "accel_z")}}
 
 
 class CalibrationParams(StageParams):
