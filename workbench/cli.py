@@ -2,6 +2,10 @@
 
 User errors (bad study file, bad data, bad artefact) print one paragraph and exit with code 2;
 no traceback reaches the user for them.
+
+The commands import what they use inside their functions on purpose (start-up time: ``workbench
+--help`` or ``list`` must not import scikit-learn, Optuna or aeon); no such import hides a cycle
+(``tests/architecture/test_imports.py`` counts them as edges).
 """
 
 from __future__ import annotations

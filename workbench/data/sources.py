@@ -100,7 +100,11 @@ def resolve_path(path: str, study_file: str | None) -> Path:
 
 
 def load_dataset(config, store=None) -> Dataset:
-    """The study's dataset, from the store when cached, else built and stored."""
+    """The study's dataset, from the store when cached, else built and stored.
+
+    Each source's builder imports its readers or simulator inside it (start-up time: a cached
+    dataset needs none of them); these imports hide no cycle (``tests/architecture``).
+    """
     key = dataset_key(config)
     if store is not None:
         try:

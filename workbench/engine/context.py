@@ -25,7 +25,7 @@ class RunContext:
     (:class:`workbench.config.StudyConfig`), ``dataset`` its
     :class:`~workbench.data.dataset.Dataset` and ``splits`` its
     :class:`~workbench.data.splits.Splits`; stages annotate ``ctx`` with
-    :data:`workbench.stages.StageContext`, which names those types.
+    :class:`workbench.stages.context.StageContext`, which names those types.
     """
 
     config: Any
