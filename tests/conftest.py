@@ -51,10 +51,10 @@ def make_toy_context(dataset: Dataset | None = None, *, protocol: str = "repeate
     from pathlib import Path
 
     from workbench.config import SplitConfig
-    from workbench.study import parse_study
     from workbench.data.splits import make_splits
     from workbench.engine.context import RunContext
     from workbench.engine.executor import JoblibExecutor
+    from workbench.study import parse_study
 
     dataset = dataset or make_toy_dataset()
     split_cfg = SplitConfig(protocol=protocol, n_splits=n_splits, n_repeats=n_repeats, **split_kw)

@@ -6,8 +6,8 @@ import pytest
 import yaml
 
 from tests.engine.toy_stages import REGISTRY
-from workbench.study import load_study, parse_study
 from workbench.errors import ConfigError
+from workbench.study import load_study, parse_study
 
 BASE = {"name": "toy", "data": {"source": "table", "path": "x.csv", "target": "y"}}
 

@@ -8,8 +8,8 @@ import pytest
 from tests.deploy.helpers import FEATURES, RECIPE, export, raw_run
 from workbench.data.features import FeatureConfig, build_feature_table
 from workbench.deploy import load_model
-from workbench.errors import DataError
 from workbench.deploy.online import OnlineSlipEstimator, _WindowVariance
+from workbench.errors import DataError
 from workbench.sim.single_wheel import simulate_runs
 
 

@@ -28,11 +28,11 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def main(argv: list[str] | None = None) -> dict:
-    from workbench.study import parse_study
     from workbench.data.sources import load_dataset
     from workbench.data.splits import make_splits
     from workbench.engine.executor import DaskExecutor
     from workbench.evaluation import ModelSpec, cross_validate
+    from workbench.study import parse_study
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trees", type=int, default=50)

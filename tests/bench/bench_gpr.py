@@ -28,9 +28,9 @@ def main(argv: list[str] | None = None) -> dict:
     from sklearn.preprocessing import StandardScaler
     from threadpoolctl import threadpool_limits
 
-    from workbench.study import parse_study
     from workbench.data.sources import load_dataset
     from workbench.estimators.gpr import FastGPRegressor
+    from workbench.study import parse_study
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n-train", type=int, default=9000)

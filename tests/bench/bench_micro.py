@@ -44,8 +44,8 @@ def main() -> dict:
         "load_average": list(os.getloadavg()),
     }
     study = ROOT / "pipelines" / "borealtc_terrain.yaml"
-    from workbench.study import load_study
     from workbench.data.sources import load_dataset
+    from workbench.study import load_study
 
     config = load_study(study)
     try:

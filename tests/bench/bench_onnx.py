@@ -34,11 +34,11 @@ sys.path.insert(0, str(ROOT))
 import onnxruntime as ort  # noqa: E402
 from threadpoolctl import threadpool_limits  # noqa: E402
 
-from workbench.study import load_study  # noqa: E402
 from workbench.data.sources import load_dataset  # noqa: E402
 from workbench.deploy.onnx_export import INPUT, PROBA_TOLERANCE, VALUE_TOLERANCE, check_parity, to_onnx  # noqa: E402
 from workbench.errors import UserError  # noqa: E402
 from workbench.evaluation.models import ZOO, build_model  # noqa: E402
+from workbench.study import load_study  # noqa: E402
 
 LATENCY_ROWS = 2000
 BUDGET_S = 5.0  # per model and side: k-NN graphs take ~0.1 s a row against 9,000 training rows

@@ -105,9 +105,9 @@ def study_yaml(table: Path, n_jobs: int, target: str) -> str:
 
 def run_workbench(table: Path, n_jobs: int, work: Path, target: str) -> dict:
     """``workbench -q run`` of the generated study, cold cache: wall seconds, per-model accuracy and fit time."""
-    from workbench.study import load_study
     from workbench.engine.runner import load_latest_manifest
     from workbench.engine.store import ResultStore
+    from workbench.study import load_study
 
     folder = work / f"study_{n_jobs}"
     folder.mkdir()
@@ -138,11 +138,11 @@ def per_model_walls(table: Path, work: Path, target: str) -> dict:
     """Wall seconds of cross-validating each model alone (30 folds), serial and with 2 joblib workers."""
     from threadpoolctl import threadpool_limits
 
-    from workbench.study import load_study
     from workbench.data.sources import load_dataset
     from workbench.data.splits import make_splits
     from workbench.engine.executor import JoblibExecutor, SerialExecutor
     from workbench.evaluation import cross_validate
+    from workbench.study import load_study
 
     path = work / "per_model.yaml"
     path.write_text(study_yaml(table, 1, target))
@@ -177,9 +177,9 @@ def main(argv: list[str] | None = None) -> dict:
         out.write_text(json.dumps({"skipped": reason}, indent=2))
         return {"skipped": reason}
 
-    from workbench.study import load_study
     from workbench.data.export import export_dataset
     from workbench.data.sources import load_dataset
+    from workbench.study import load_study
 
     load = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="bench_weka_") as tmp:

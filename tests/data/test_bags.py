@@ -11,10 +11,10 @@ import pytest
 import yaml
 
 from tests.data.bag_writer import BAG_STREAMS, CSV_STREAMS, simulated_streams, write_bag, write_trees
-from workbench.study import load_study
 from workbench.data.bags import FieldPath, describe_bag, describe_bag_folder, normalise_type
 from workbench.data.sources import load_dataset
 from workbench.errors import ConfigError, DataError
+from workbench.study import load_study
 
 KINDS = ("sqlite3", "mcap", "ros1")
 

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from workbench.study import load_study
 from workbench.data.runs import StreamSpec, load_runs
+from workbench.study import load_study
 
 REPO = Path(__file__).resolve().parents[2]
 BOREALTC = (REPO / ".." / "shared" / "data" / "borealtc").resolve()

@@ -8,12 +8,12 @@ import pandas as pd
 import pytest
 
 from workbench.cli import main
-from workbench.study import load_study
 from workbench.data.arff import read_arff_text, write_arff
 from workbench.data.export import export_dataset, export_format, modelling_frame
 from workbench.data.io import load_table
 from workbench.data.sources import load_dataset
 from workbench.errors import UserError
+from workbench.study import load_study
 
 CLASSES = ("low", "moderate", "high")  # declared order, not alphabetical
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import pytest
 
 from tests.data.bag_writer import write_trees
-from workbench.study import load_study
 from workbench.data.sources import load_dataset
 from workbench.data.survey import inspect_path
 from workbench.errors import DataError
+from workbench.study import load_study
 
 
 @pytest.fixture(scope="module")

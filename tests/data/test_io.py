@@ -369,8 +369,8 @@ def test_other_classes_drop_restricts_to_listed_classes_and_counts_the_rest(tmp_
 
 
 def test_other_classes_drop_through_a_study_file(tmp_path):
-    from workbench.study import load_study
     from workbench.data.sources import load_dataset
+    from workbench.study import load_study
 
     rng = np.random.default_rng(0)
     labels = np.array(["x", "y", "z"] * 20)

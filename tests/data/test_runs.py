@@ -154,8 +154,8 @@ RAW = {
     ({"windows": {"lenght_s": 1}}, "did you mean 'data.windows.length_s'?"),
 ])
 def test_raw_runs_config_errors(change, expected):
-    from workbench.study import parse_study
     from workbench.errors import ConfigError
+    from workbench.study import parse_study
 
     raw = {"name": "t", "data": {**RAW, **change}}
     with pytest.raises(ConfigError) as info:

@@ -6,10 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from workbench.study import parse_study
 from workbench.data.sources import load_dataset, resolve_path
 from workbench.engine.store import ResultStore
 from workbench.errors import DataError
+from workbench.study import parse_study
 
 
 def _table_study(tmp_path, frame, **data):

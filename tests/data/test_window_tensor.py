@@ -8,12 +8,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from workbench.study import parse_study
 from workbench.data.runs import AlignedRun
 from workbench.data.sources import simulated_single_wheel
 from workbench.data.window_tensor import flat_names, tensor_from_windows, trailing_tensor
 from workbench.data.windows import RunExtent, make_windows
 from workbench.errors import DataError
+from workbench.study import parse_study
 
 
 def _run(key, label, n, seed):

@@ -13,11 +13,11 @@ import onnx
 import pytest
 from threadpoolctl import threadpool_limits
 
-from workbench.study import load_study
 from workbench.data.sources import load_dataset
 from workbench.deploy.onnx_export import PROBA_TOLERANCE, VALUE_TOLERANCE, check_parity, onnx_session, to_onnx
 from workbench.errors import UserError
 from workbench.evaluation.models import MODEL_INPUTS, ZOO, build_model
+from workbench.study import load_study
 
 ROOT = Path(__file__).resolve().parents[2]
 #: The zoo models skl2onnx cannot convert: the workbench's own estimators, and kernel ridge.

@@ -16,12 +16,11 @@ import pytest
 
 from tests.conftest import make_toy_dataset
 from tests.engine.toy_stages import REGISTRY
-from workbench.study import parse_study
 from workbench.data.dataset import Dataset
 from workbench.engine.fingerprint import hash_frame
-from workbench.study import run_study
 from workbench.report.build import render_study_report
 from workbench.report.model import Figure, Section, Table, Text
+from workbench.study import parse_study, run_study
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 

@@ -13,8 +13,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from workbench.study import parse_study
-from workbench.study import run_study
+from workbench.study import parse_study, run_study
 
 ROOT = Path(__file__).resolve().parents[2]
 STUDIES = sorted((ROOT / "pipelines").glob("*.yaml"))
@@ -66,9 +65,9 @@ def test_pipeline_runs_and_renders_on_a_reduced_configuration(study, tmp_path):
 
 @pytest.mark.parametrize("study", STUDIES, ids=lambda p: p.stem)
 def test_every_pipeline_file_validates(study):
-    from workbench.study import load_study
     from workbench.engine.runner import stage_order
     from workbench.stages import REGISTRY
+    from workbench.study import load_study
 
     config = load_study(study)
     assert stage_order(config, REGISTRY, str(study))

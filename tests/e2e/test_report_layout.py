@@ -16,9 +16,8 @@ import pytest
 import yaml
 
 from tests.e2e.test_pipelines import STUDIES, reduce_study
-from workbench.study import parse_study
-from workbench.study import run_study
 from workbench.report.build import render_study_report
+from workbench.study import parse_study, run_study
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 

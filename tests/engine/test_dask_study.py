@@ -12,8 +12,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import make_toy_dataset
-from workbench.study import parse_study
-from workbench.study import run_study
+from workbench.study import parse_study, run_study
 
 pytestmark = pytest.mark.slow
 

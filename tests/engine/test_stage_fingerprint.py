@@ -10,12 +10,11 @@ import textwrap
 import pytest
 
 from tests.conftest import make_toy_dataset
-from workbench.study import parse_study
 from workbench.engine.fingerprint import code_closure, code_fingerprint
 from workbench.engine.runner import stage_keys
-from workbench.study import run_study
 from workbench.evaluation.calibration import PAPER_FIGURES
 from workbench.stages import REGISTRY
+from workbench.study import parse_study, run_study
 
 
 def _write(path, text):

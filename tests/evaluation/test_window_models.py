@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from workbench.config import SplitConfig
-from workbench.study import parse_study
 from workbench.data.sources import simulated_single_wheel
 from workbench.data.splits import make_splits
 from workbench.errors import ConfigError
 from workbench.evaluation import cross_validate
 from workbench.evaluation.models import ModelSpec
+from workbench.study import parse_study
 
 
 @pytest.fixture(scope="module")

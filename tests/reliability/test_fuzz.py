@@ -25,9 +25,9 @@ from hypothesis import strategies as st
 
 from workbench.cli import one_paragraph
 from workbench.config import StudyConfig
-from workbench.study import parse_study
 from workbench.data.io import LoadedTable, check_time_column, load_table, read_raw_table
 from workbench.errors import UserError, WorkbenchError
+from workbench.study import parse_study
 
 
 def fuzz(n: int) -> settings:

@@ -24,8 +24,8 @@ from hypothesis import strategies as st
 from tests.reliability import _wbm
 from tests.reliability.test_fuzz import _file, fuzz
 from workbench.cli import one_paragraph
-from workbench.study import load_study
 from workbench.errors import ArtefactError, UserError, WorkbenchError
+from workbench.study import load_study
 
 # --------------------------------------------------------------------------- YAML
 

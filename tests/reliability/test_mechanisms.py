@@ -19,14 +19,13 @@ from tests.conftest import make_toy_dataset
 from tests.deploy.helpers import export
 from tests.engine.toy_stages import REGISTRY as TOY
 from tests.reliability import _wbm
-from workbench.study import load_study, parse_study
 from workbench.engine.connections import probe_dask_scheduler
 from workbench.engine.interrupt import CheckingProgress, InterruptGuard
 from workbench.engine.progress import Progress
-from workbench.study import run_study
 from workbench.engine.stage import StageParams, stage
 from workbench.engine.store import ResultStore
 from workbench.errors import ArtefactError, ConfigError
+from workbench.study import load_study, parse_study, run_study
 
 # --------------------------------------------------------------------------- YAML
 

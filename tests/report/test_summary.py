@@ -9,9 +9,9 @@ import pytest
 
 from tests.conftest import make_toy_dataset
 from tests.stages.test_nested_estimate import SMALL, _config
-from workbench.study import run_study
 from workbench.report.build import build_study_report
 from workbench.report.summary import INDEX_COLUMNS, _worst_cell, index_columns, run_summary, summary_text
+from workbench.study import run_study
 
 SCHEMA = {"model", "params", "features", "headline", "optimistic", "zero_r", "published", "warnings"}
 

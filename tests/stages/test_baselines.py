@@ -7,12 +7,12 @@ import pandas as pd
 import pytest
 
 from tests.conftest import make_toy_context, make_toy_dataset
-from workbench.study import parse_study
 from workbench.data.dataset import Dataset
 from workbench.engine.fingerprint import hash_frame
 from workbench.errors import ConfigError
 from workbench.evaluation import ModelSpec, cross_validate
 from workbench.stages.baselines import STAGE, BaselinesParams
+from workbench.study import parse_study
 
 
 def _separable_dataset(n_per_class: int = 30, seed: int = 0) -> Dataset:

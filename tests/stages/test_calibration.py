@@ -5,11 +5,11 @@ from __future__ import annotations
 import pytest
 
 from tests.conftest import make_toy_context
-from workbench.study import parse_study
 from workbench.data.sources import load_dataset
 from workbench.errors import ConfigError
 from workbench.evaluation.calibration import calibration_table
 from workbench.stages.calibration import STAGE
+from workbench.study import parse_study
 
 
 def test_calibration_equals_the_module_function_on_the_study_data(tmp_path):

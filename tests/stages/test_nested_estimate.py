@@ -7,11 +7,10 @@ import pandas as pd
 import pytest
 
 from tests.conftest import make_toy_dataset
-from workbench.study import parse_study
 from workbench.data.dataset import Dataset
 from workbench.engine.fingerprint import hash_frame
-from workbench.study import run_study
 from workbench.engine.store import ResultStore
+from workbench.study import parse_study, run_study
 
 
 def _config(stages: dict, *, splits: dict | None = None, name: str = "nested_toy"):

@@ -7,7 +7,6 @@ import pandas as pd
 import pytest
 
 from workbench.config import SplitConfig
-from workbench.study import parse_study
 from workbench.data.dataset import Dataset
 from workbench.data.splits import make_splits
 from workbench.engine.context import RunContext
@@ -24,6 +23,7 @@ from workbench.stages.protocol_comparison import (
     pooled_accuracy,
     select_features,
 )
+from workbench.study import parse_study
 
 
 def _leaky_dataset(seed: int = 0) -> Dataset:
@@ -171,8 +171,8 @@ def test_pipeline_file_end_to_end_on_a_reduced_configuration(tmp_path):
 
     import yaml
 
-    from workbench.study import run_study
     from workbench.stages import REGISTRY
+    from workbench.study import run_study
 
     root = tmp_path / "logs"
     _write_fixture_tree(root, np.random.default_rng(0))

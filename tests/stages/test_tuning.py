@@ -9,10 +9,10 @@ import optuna
 import pytest
 
 from tests.conftest import make_toy_context
-from workbench.study import parse_study
 from workbench.errors import ConfigError
 from workbench.evaluation import ModelSpec, cross_validate
 from workbench.stages.tuning import STAGE, SearchFamily, TuningParams, run_search
+from workbench.study import parse_study
 
 SMALL_SPACE = {
     "min_samples_leaf": {"type": "int", "low": 1, "high": 20, "log": True},
