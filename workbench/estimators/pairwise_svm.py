@@ -20,6 +20,12 @@ single-wheel table (12,576 rows, 5 folds) the predictions agree with ``SVC(kerne
 99.89 % of test rows (``s = 1``: 99.70 %), at about a tenth of the cost. Larger ``s`` slows the
 coordinate descent (``s = 100`` did not converge in 10,000 passes).
 
+On folds that hold out whole runs (the single-wheel study's grouped CV) the problem is badly
+conditioned and the solvers part more: on one such fold this model, libsvm and Weka's SMO
+itself agree on only ~92 % of test rows, and neither ``intercept_scaling`` (1 to 30) nor a
+tenfold tighter ``tol`` changes this model's predictions there -- the differences come from
+where libsvm and Weka stop (their 1e-3 KKT tolerance), not from the bias penalty.
+
 References
 ----------
 J. Platt, "Fast training of support vector machines using sequential minimal optimization",
