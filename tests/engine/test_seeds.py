@@ -29,3 +29,11 @@ def test_renaming_a_label_changes_no_result():
     one = cross_validate(ModelSpec(name="random_forest", label="forest"), ctx.dataset, ctx.splits, seed=ctx.seed)
     two = cross_validate(ModelSpec(name="random_forest", label="renamed"), ctx.dataset, ctx.splits, seed=ctx.seed)
     assert np.array_equal(one.metrics["accuracy"], two.metrics["accuracy"])
+
+
+def test_identity_of_a_stage_own_spec_ignores_its_label():
+    from workbench.evaluation.models import model_identity
+    from workbench.stages.regression_vs_classification import RegressorSpec
+
+    a, b = RegressorSpec(kind="svr", label="one"), RegressorSpec(kind="svr", label="two")
+    assert model_identity(a) == model_identity(b) != model_identity(RegressorSpec(kind="krr"))

@@ -365,6 +365,13 @@ def build_model(spec: ModelSpec | str, *, n_features: int, n_classes: int = 0, s
     return clone(_set_final(est, params))
 
 
-def model_identity(spec: ModelSpec) -> str:
-    """:attr:`ModelSpec.identity`: what a model's seeds are keyed on (not its display label)."""
-    return spec.identity
+def model_identity(spec: Any) -> str:
+    """What a model's seeds are keyed on: the hash of its spec without the display label.
+
+    :attr:`ModelSpec.identity` for a zoo spec; for another pydantic spec (a stage's own model
+    spec, e.g. the regressors of the regression-vs-classification stage) the hash of its fields
+    except ``label``.
+    """
+    if isinstance(spec, ModelSpec):
+        return spec.identity
+    return hash_json(spec.model_dump(mode="json", exclude={"label"}))

@@ -231,7 +231,7 @@ def build_study_report(
 
     simulated = header_section.is_simulated(manifest, rc)
     title = config.report.title or config.name
-    manifest_path = workdir / "runs" / config.name / "latest.json"
+    manifest_path = run.manifest_path
     footer = [
         f"Manifest: {manifest_path}",
         f"Run finished {manifest.get('finished', '?')}; report generated {time.strftime('%Y-%m-%dT%H:%M:%S%z')} "
