@@ -20,7 +20,9 @@ from typing import Any
 import numpy as np
 
 from workbench.data.splits import Splits
+from workbench.errors import UserError
 from workbench.estimators.discretised import class_codes
+from workbench.evaluation.fit_store import FitStore, StoredFit
 from workbench.evaluation.models import ModelSpec, build_model, model_input, model_label, training_rows
 
 
@@ -79,6 +81,11 @@ class _Job:
     """Declared class order (ZeroR/OneR tie-breaks, see :func:`build_model`)."""
     window: tuple[int, int] | None = None
     """``(n_channels, length)`` of the raw window ending every row of ``X`` (raw-window models)."""
+    where: str = ""
+    """The fit in words (model, repeat, fold, test runs), for an error raised by the fit."""
+    store_root: str | None = None
+    """Fit store folder the worker writes the finished fit to (None: not stored)."""
+    fit_key: str | None = None
 
 
 def fold_seed(study_seed: int, label: str, fold_index: int) -> int:
@@ -88,16 +95,25 @@ def fold_seed(study_seed: int, label: str, fold_index: int) -> int:
 
 
 def _run_job(job: _Job) -> tuple[np.ndarray, float, float]:
-    est = build_model(job.spec, n_features=job.X.shape[1], n_classes=job.n_classes, seed=job.seed,
-                      classes=job.classes, window=job.window)
-    rows = training_rows(job.spec, job.train, job.seed)
-    t0 = time.perf_counter()
-    est.fit(job.X[rows], job.y_fit[rows])
-    t1 = time.perf_counter()
-    pred = np.asarray(est.predict(job.X[job.test]))
-    t2 = time.perf_counter()
+    try:
+        est = build_model(job.spec, n_features=job.X.shape[1], n_classes=job.n_classes, seed=job.seed,
+                          classes=job.classes, window=job.window)
+        rows = training_rows(job.spec, job.train, job.seed)
+        t0 = time.perf_counter()
+        est.fit(job.X[rows], job.y_fit[rows])
+        t1 = time.perf_counter()
+        pred = np.asarray(est.predict(job.X[job.test]))
+        t2 = time.perf_counter()
+    except (UserError, MemoryError):
+        raise
+    except Exception as exc:
+        # Every fit finished before this one is already in the fit store: the re-run refits none.
+        raise UserError(f"{job.where}: the fit failed ({type(exc).__name__}: {exc}). Fits finished before "
+                        "this one are kept in the cache; re-running after a fix refits none of them.") from exc
     if job.decode is not None:
         pred = job.decode[pred]
+    if job.store_root is not None and job.fit_key is not None:
+        FitStore(job.store_root).put(job.fit_key, StoredFit(pred, t1 - t0, t2 - t1), {"model": job.where})
     return pred, t1 - t0, t2 - t1
 
 
@@ -177,7 +193,18 @@ class _Plan:
     jobs: list[_Job]
 
 
-def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: dict, targets: dict) -> _Plan:
+def _where(label: str, fold, groups: np.ndarray | None, group: str | None) -> str:
+    """``model 'X', repeat r, fold k (test runs a, b)``: the fit named for an error message."""
+    text = f"model '{label}', repeat {fold.repeat + 1}, fold {fold.fold + 1}"
+    if groups is not None:
+        names = [str(g) for g in np.unique(groups[fold.test])]
+        shown = ", ".join(names[:6]) + (f" and {len(names) - 6} more" if len(names) > 6 else "")
+        text += f" (test {group or 'group'}{'s' if len(names) > 1 else ''} {shown})"
+    return text
+
+
+def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: dict, targets: dict,
+          fits: FitStore | None = None) -> _Plan:
     spec = ModelSpec.coerce(spec)
     label = model_label(spec)
     feats = tuple(features) if features is not None else tuple(dataset.features)
@@ -199,6 +226,7 @@ def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: d
             )
         y_fit = dataset.y_continuous
         fit_y, decode = y_fit, None
+        ykind = "continuous"
     else:
         y_fit = dataset.y
         encode = dataset.task == "classification"
@@ -206,13 +234,45 @@ def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: d
         if key not in targets:
             targets[key] = _fit_target(spec, y_fit, encode)
         fit_y, decode = targets[key]
+        ykind = key
     fold_ids = tuple(range(len(splits.folds))) if folds is None else tuple(folds)
-    jobs = [
-        _Job(spec, X, fit_y, splits.folds[i].train, splits.folds[i].test, fold_seed(seed, label, i),
-             len(labels or ()), decode, labels, window)
-        for i in fold_ids
-    ]
+    groups = getattr(dataset, "groups", None)
+    group = getattr(dataset, "group", None)
+    matrix_key = None
+    if fits is not None:
+        mkey = ("hash", feats, model_input(spec), ykind)
+        if mkey not in matrices:
+            matrices[mkey] = fits.matrix_key(X, fit_y, decode)
+        matrix_key = matrices[mkey]
+    jobs = []
+    for i in fold_ids:
+        fold = splits.folds[i]
+        fseed = fold_seed(seed, label, i)
+        fit_key = (fits.key(spec, matrix_key, fold.train, fold.test, fseed, labels, window)
+                   if fits is not None else None)
+        jobs.append(_Job(spec, X, fit_y, fold.train, fold.test, fseed, len(labels or ()), decode, labels, window,
+                         _where(label, fold, groups, group), str(fits.root) if fits is not None else None, fit_key))
     return _Plan(spec, label, feats, labels, regressor_on_classes, y_fit, fold_ids, jobs)
+
+
+def _run_stored(jobs: list[_Job], executor, fits: FitStore | None, on_done) -> list:
+    """Outputs of ``jobs``: read from the fit store where a fit already ran, else fitted (and stored)."""
+    outputs: list = [None] * len(jobs)
+    todo = []
+    for k, job in enumerate(jobs):
+        hit = fits.get(job.fit_key) if fits is not None and job.fit_key is not None else None
+        if hit is None:
+            todo.append(k)
+        else:
+            outputs[k] = (hit.predictions, hit.fit_seconds, hit.predict_seconds)
+            if on_done:
+                on_done()
+    done = executor.map(_run_job, [jobs[k] for k in todo], on_done=on_done) if todo else []
+    for k, out in zip(todo, done, strict=True):
+        outputs[k] = out
+        if fits is not None and jobs[k].fit_key is not None:  # a remote (Dask) worker's store is not this one
+            fits.put(jobs[k].fit_key, StoredFit(*out), {"model": jobs[k].where})
+    return outputs
 
 
 def _assemble(plan: _Plan, outputs: list, dataset, splits: Splits) -> FoldScores:
@@ -267,6 +327,7 @@ def cross_validate_many(
     executor=None,
     seed: int = 0,
     on_done=None,
+    fits: FitStore | None = None,
 ) -> list[FoldScores]:
     """:func:`cross_validate` for several models at once: every fold fit of every model in one map.
 
@@ -280,11 +341,11 @@ def cross_validate_many(
 
     matrices: dict = {}
     targets: dict = {}
-    plans = [_plan(r.spec, dataset, splits, seed, r.features, r.folds, matrices, targets) for r in requests]
+    plans = [_plan(r.spec, dataset, splits, seed, r.features, r.folds, matrices, targets, fits) for r in requests]
     flat = [(p, j) for p, plan in enumerate(plans) for j in range(len(plan.jobs))]
     order = sorted(range(len(flat)), key=lambda k: -_COST_RANK.get(plans[flat[k][0]].spec.name, 1))
     executor = executor or SerialExecutor()
-    outputs = executor.map(_run_job, [plans[flat[k][0]].jobs[flat[k][1]] for k in order], on_done=on_done)
+    outputs = _run_stored([plans[flat[k][0]].jobs[flat[k][1]] for k in order], executor, fits, on_done)
     per_plan: list[list] = [[None] * len(plan.jobs) for plan in plans]
     for k, out in zip(order, outputs, strict=True):
         p, j = flat[k]
@@ -311,6 +372,7 @@ def cross_validate(
     features: tuple[str, ...] | None = None,
     folds: tuple[int, ...] | None = None,
     on_done=None,
+    fits: FitStore | None = None,
 ) -> FoldScores:
     """Fit ``spec`` on each shared fold of ``splits`` and score it on the fold's test rows.
 
@@ -324,6 +386,10 @@ def cross_validate(
         Feature subset (default: all of the dataset's features).
     folds
         Indices of the folds to use (default: all).
+    fits
+        The study's :class:`~workbench.evaluation.fit_store.FitStore`: a fit that already ran
+        (same model, parameters, rows, data and seed) is read from it instead of refitted, and
+        every finished fit is written to it as it finishes. None: nothing stored.
 
     Returns
     -------
@@ -338,9 +404,9 @@ def cross_validate(
     """
     from workbench.engine.executor import SerialExecutor
 
-    plan = _plan(spec, dataset, splits, seed, features, folds, {}, {})
+    plan = _plan(spec, dataset, splits, seed, features, folds, {}, {}, fits)
     executor = executor or SerialExecutor()
-    outputs = executor.map(_run_job, plan.jobs, on_done=on_done)
+    outputs = _run_stored(plan.jobs, executor, fits, on_done)
     return _assemble(plan, outputs, dataset, splits)
 
 
@@ -365,80 +431,3 @@ def fit_predict_holdout(spec: ModelSpec | str, dataset, train: np.ndarray, test:
         pred = np.asarray(dataset.classes, object)[discretise_codes(pred, dataset.class_edges)]
         return est, pred, value, (t1 - t0, t2 - t1)
     return est, np.asarray(pred), None, (t1 - t0, t2 - t1)
-
-
-def _missing_folds(scores: FoldScores, splits: Splits) -> tuple[int, ...]:
-    """Shared folds ``scores`` lacks (empty when complete); errors when it was scored on other folds."""
-    all_ids = tuple(range(len(splits.folds)))
-    if tuple(scores.fold_ids) == all_ids or not scores.fold_ids:
-        return ()
-    ids = np.asarray(scores.fold_ids)
-    sizes = np.asarray([len(splits.folds[i].test) for i in ids if i < len(splits.folds)])
-    if ids.max() >= len(splits.folds) or (scores.n_test is not None and not np.array_equal(sizes, scores.n_test)) or (
-        scores.oof is not None and scores.oof.shape[1] != splits.n_rows
-    ):
-        from workbench.errors import UserError
-
-        raise UserError(
-            f"model '{scores.label}' was scored on folds that are not these shared folds; paired tests need every "
-            "model on the same folds"
-        )
-    have = set(scores.fold_ids)
-    return tuple(i for i in all_ids if i not in have)
-
-
-def _merge_folds(scores: FoldScores, extra: FoldScores, missing: tuple[int, ...]) -> FoldScores:
-    order = np.argsort(np.asarray(scores.fold_ids + missing))
-
-    def merge(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        return np.concatenate([np.asarray(a), np.asarray(b)])[order]
-
-    def merge_oof(a, b):
-        if a is None:
-            return None
-        out = a.copy()
-        fill = b >= 0 if b.dtype.kind == "i" else ~np.isnan(b)
-        out[fill] = b[fill]
-        return out
-
-    return FoldScores(
-        label=scores.label,
-        spec=scores.spec,
-        metrics={k: merge(v, extra.metrics[k]) for k, v in scores.metrics.items()},
-        fit_seconds=merge(scores.fit_seconds, extra.fit_seconds),
-        predict_seconds=merge(scores.predict_seconds, extra.predict_seconds),
-        oof=merge_oof(scores.oof, extra.oof),
-        oof_value=merge_oof(scores.oof_value, extra.oof_value),
-        labels=scores.labels,
-        features=scores.features,
-        n_train=merge(scores.n_train, extra.n_train),
-        n_test=merge(scores.n_test, extra.n_test),
-        fold_ids=tuple(sorted(scores.fold_ids + missing)),
-    )
-
-
-def complete_folds_many(many: list[FoldScores], dataset, splits: Splits, *, executor=None, seed: int = 0,
-                        on_done=None) -> list[FoldScores]:
-    """:func:`complete_folds` for several models, with every missing fold fit in one executor map."""
-    missing = [_missing_folds(fs, splits) for fs in many]
-    todo = [k for k, m in enumerate(missing) if m]
-    extras = cross_validate_many(
-        [CVRequest(many[k].spec, many[k].features, missing[k]) for k in todo], dataset, splits,
-        executor=executor, seed=seed, on_done=on_done,
-    )
-    out = list(many)
-    for k, extra in zip(todo, extras, strict=True):
-        out[k] = _merge_folds(many[k], extra, missing[k])
-    return out
-
-
-def complete_folds(scores: FoldScores, dataset, splits: Splits, *, executor=None, seed: int = 0,
-                   on_done=None) -> FoldScores:
-    """``scores`` extended to every shared fold: the folds it lacks are fitted, the rest reused.
-
-    A stage may score models on part of the shared folds (e.g. baselines on the first
-    repetition, like Weka's Explorer) and a later stage on all of them (the 10 x 10 of Weka's
-    Experimenter) without refitting: per-fold seeds depend on the fold index only, so the merged
-    result equals a run over all folds at once.
-    """
-    return complete_folds_many([scores], dataset, splits, executor=executor, seed=seed, on_done=on_done)[0]

@@ -51,6 +51,11 @@ def info_gain(
     float
         ``H(C) - H(C | intervals)``, >= 0.
     """
+    return _gain_and_cuts(x, y, missing=missing, better_encoding=better_encoding)[0]
+
+
+def _gain_and_cuts(x, y, *, missing: str, better_encoding: bool) -> tuple[float, int]:
+    """``(information gain, number of MDL cut points)`` of one attribute (one discretisation)."""
     if missing not in _MISSING:
         raise ValueError(f"missing must be one of {_MISSING}; received {missing!r}")
     x = np.asarray(x, dtype=float)
@@ -70,10 +75,10 @@ def info_gain(
         table = known
     n = table.sum()
     if n == 0 or table.shape[0] == 1:  # a single interval carries no information
-        return 0.0
+        return 0.0, len(cuts)
     h_class = float(entropy(table.sum(axis=0)))
     h_conditional = float((table.sum(axis=1) * entropy(table)).sum() / n)
-    return max(h_class - h_conditional, 0.0)
+    return max(h_class - h_conditional, 0.0), len(cuts)
 
 
 def info_gain_ranking(
@@ -92,16 +97,9 @@ def info_gain_ranking(
     """
     values, names = as_matrix(X, feature_names)
     labels = as_labels(y, values.shape[0])
-    scores = np.array(
-        [
-            info_gain(values[:, j], labels, missing=missing, better_encoding=better_encoding)
-            for j in range(values.shape[1])
-        ]
-    )
-    table = ranked(names, scores)
-    n_cuts = {
-        names[j]: len(mdl_cut_points(values[:, j], labels, better_encoding=better_encoding))
-        for j in range(values.shape[1])
-    }
-    table["n_cut_points"] = table["feature"].map(n_cuts)
+    # One discretisation per attribute gives both its gain and its number of cut points.
+    per_feature = [_gain_and_cuts(values[:, j], labels, missing=missing, better_encoding=better_encoding)
+                   for j in range(values.shape[1])]
+    table = ranked(names, np.array([g for g, _ in per_feature]))
+    table["n_cut_points"] = table["feature"].map({names[j]: c for j, (_, c) in enumerate(per_feature)})
     return table

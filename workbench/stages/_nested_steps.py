@@ -168,6 +168,9 @@ def _protocol_text(ctx, params, grouped: bool, group: str | None, inner: tuple[i
     inner_text = (f"{inner[0]} x {inner[1]} {'grouped ' if grouped else ''}inner folds drawn from each outer "
                   f"training part (the study's own folds: {cfg.n_splits} x {cfg.n_repeats})")
     light = []
+    if "filter_selection" in chain:
+        light.append(f"filter ranks by {ctx.config.stages['filter_selection'].threshold_method} only (the statistic "
+                     "whose threshold chooses)")
     if "tuning" in chain and params.max_trials is not None:
         light.append(f"Optuna searches capped at {params.max_trials} trials")
     if "wrapper_selection" in chain and params.wrapper_max_features is not None:

@@ -33,6 +33,7 @@ from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import (
     CVRequest,
+    FitStore,
     FoldScores,
     ModelSpec,
     build_model,
@@ -338,7 +339,7 @@ def baselines(ctx, params: BaselinesParams) -> BaselinesResult:
     with ctx.progress.task(f"baselines: {len(specs)} models x {n_folds} folds", total=len(specs) * n_folds) as advance:
         many = cross_validate_many(
             [CVRequest(spec, features, fold_ids) for spec in specs], ds, ctx.splits, executor=ctx.executor,
-            seed=ctx.seed, on_done=advance,
+            seed=ctx.seed, on_done=advance, fits=FitStore.of(ctx.workdir),
         )
     for spec, fs in zip(specs, many, strict=True):
         scores[model_label(spec)] = fs

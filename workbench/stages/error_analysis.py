@@ -46,7 +46,7 @@ from pydantic import Field
 from workbench.engine.fingerprint import hash_frame
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
-from workbench.evaluation import FoldScores, cross_validate
+from workbench.evaluation import FitStore, FoldScores, cross_validate
 from workbench.stages.decision import DecisionResult, per_class_table
 from workbench.stats import (
     TTestResult,
@@ -372,7 +372,8 @@ def embedding_comparison(ctx: Any, fs3: FoldScores, params: ErrorAnalysisParams)
     # Same rows, same order: the shared folds (row positions) stay valid for the derived dataset.
     ds4 = dataclasses.replace(ds, frame=frame4, target=target4, classes=classes4, class_edges=None,
                               fingerprint=hash_frame(frame4))
-    fs4 = cross_validate(fs3.spec, ds4, splits, executor=ctx.executor, seed=ctx.seed, features=fs3.features)
+    fs4 = cross_validate(fs3.spec, ds4, splits, executor=ctx.executor, seed=ctx.seed, features=fs3.features,
+                         fits=FitStore.of(ctx.workdir))
     y3 = class_codes(ds.y, classes3)
     y4 = class_codes(ds4.y, classes4)
     conf3 = pooled_confusion(fs3, y3, classes3)

@@ -117,8 +117,10 @@ class _OuterJob:
 
 def _lighter(name: str, p: Any, params: NestedEstimateParams) -> Any:
     """The study's stage params with the allowed lightening (and without anything reading outside the pool)."""
-    if name == "filter_selection" and p.rows != "pool":
-        return p.model_copy(update={"rows": "pool"})
+    if name == "filter_selection":
+        # Only the threshold statistic chooses (the features it marks irrelevant); the other
+        # rankings are shown in the study's own report and change nothing downstream.
+        return p.model_copy(update={"rows": "pool", "methods": (p.threshold_method,)})
     if name == "tuning":
         search = {k: f.model_copy(update={"n_trials": min(f.n_trials, params.max_trials or f.n_trials)})
                   for k, f in p.search.items()}

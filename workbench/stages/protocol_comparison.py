@@ -39,7 +39,7 @@ from workbench.config import SplitConfig, did_you_mean
 from workbench.data.splits import Splits, make_splits
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
-from workbench.evaluation import FoldScores, ModelSpec, cross_validate
+from workbench.evaluation import FitStore, FoldScores, ModelSpec, cross_validate
 
 #: The published SVM's features (LaRocque et al., IROS 2024: the first four statistical moments).
 MOMENT_STATS: tuple[str, ...] = ("mean", "std", "skew", "kurtosis")
@@ -244,7 +244,8 @@ def protocol_comparison(ctx, params: ProtocolComparisonParams, *, decision=None)
         for which, splits in (("shared", ctx.splits), ("honest", honest)):
             with ctx.progress.task(f"protocol_comparison: {m.label} ({which})", total=len(splits.folds)) as advance:
                 scores[m.label][which] = cross_validate(m.model, ds, splits, executor=ctx.executor, seed=ctx.seed,
-                                                        features=feats, on_done=advance)
+                                                        features=feats, on_done=advance,
+                                                        fits=FitStore.of(ctx.workdir))
         row = {"model": m.label, "n_features": len(feats), "published_pct": _published_lookup(published, m.published)}
         for which in ("shared", "honest"):
             fs = scores[m.label][which]

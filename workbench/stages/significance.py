@@ -46,6 +46,7 @@ from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError, DataError
 from workbench.evaluation import (
     CVRequest,
+    FitStore,
     FoldScores,
     ModelSpec,
     complete_folds_many,
@@ -367,7 +368,7 @@ def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None
         n_fits = len(extra) * len(splits.folds)
         with ctx.progress.task("significance: cross-validating extra models", n_fits) as advance:
             many = cross_validate_many([CVRequest(s) for s in extra], ds, splits, executor=ctx.executor,
-                                       seed=ctx.seed, on_done=advance)
+                                       seed=ctx.seed, on_done=advance, fits=FitStore.of(ctx.workdir))
         for s, fs in zip(extra, many, strict=True):
             label = model_label(s)
             scores[label], specs[label], source[label] = fs, s, "models"
@@ -387,7 +388,7 @@ def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None
         n_fits = sum(len(splits.folds) - len(scores[label].fold_ids) for label in partial)
         with ctx.progress.task("significance: completing the shared folds", n_fits) as advance:
             done = complete_folds_many([scores[label] for label in partial], ds, splits, executor=ctx.executor,
-                                       seed=ctx.seed, on_done=advance)
+                                       seed=ctx.seed, on_done=advance, fits=FitStore.of(ctx.workdir))
         scores.update(zip(partial, done, strict=True))
         notes.append(f"Extended {len(partial)} model(s) scored on part of the shared folds to all "
                      f"{len(splits.folds)} folds (the folds already scored were reused).")
@@ -423,7 +424,8 @@ def significance(ctx, params: SignificanceParams, *, baselines=None, tuning=None
         s52 = five_by_two_splits(ctx)
         with ctx.progress.task("significance: 5x2cv", len(labels) * 10) as advance:
             many = cross_validate_many([CVRequest(specs[lab], scores[lab].features) for lab in labels], ds, s52,
-                                       executor=ctx.executor, seed=ctx.seed_for("five_by_two"), on_done=advance)
+                                       executor=ctx.executor, seed=ctx.seed_for("five_by_two"), on_done=advance,
+                                       fits=FitStore.of(ctx.workdir))
         for lab, fs in zip(labels, many, strict=True):
             five_scores[lab] = {m: np.asarray(v).reshape(5, 2) for m, v in fs.metrics.items()}
         for metric in comparisons:
