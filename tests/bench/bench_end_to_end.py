@@ -3,12 +3,13 @@
 Run: ``.venv/bin/python tests/bench/bench_end_to_end.py [--studies pipelines/a.yaml ...] [--skip-cold]``;
 writes ``reports/bench/end_to_end.json`` and prints a table.
 
-What is measured (issue #11's budget on a 2-core machine):
+What is measured (issue #22's budget on a 2-core machine: ``make report`` cold <= 300 s, warm <= 10 s,
+re-render <= 10 s, measured in one run):
 
 * **cold**: ``python -m workbench -q run-all pipelines/*.yaml --out <tmp>/reports`` with a fresh
-  ``WORKBENCH_HOME`` (empty cache: data are simulated/loaded, every stage fits). Budget 600 s.
+  ``WORKBENCH_HOME`` (empty cache: data are simulated/loaded, every stage fits). Budget 300 s.
 * **warm**: the same command again (every stage is a cache hit; the reports are rendered again):
-  what a second ``make report`` costs. Budget 20 s.
+  what a second ``make report`` costs. Budget 10 s.
 * **re-render**: ``python -m workbench -q report STUDY --out <tmp>/reports`` for each study (fits
   nothing). Budget 10 s for all studies together.
 
@@ -36,7 +37,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-BUDGET_S = {"cold": 600.0, "warm": 20.0, "rerender": 10.0}
+BUDGET_S = {"cold": 300.0, "warm": 10.0, "rerender": 10.0}
 
 
 class _TreeSampler:
