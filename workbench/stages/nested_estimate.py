@@ -21,8 +21,10 @@ by step: for each step's pick, its inner CV mean (what a paper would report) min
 the growth of the gap from one step to the next is what that step's choosing added.
 
 A lighter inner protocol is allowed and said in the result (``protocol``): ``inner_splits`` x
-``inner_repeats`` folds instead of the study's, Optuna searches capped at ``max_trials`` trials;
-every choosing step still runs inside every outer fold. Each outer fold is cached in the store
+``inner_repeats`` folds instead of the study's, Optuna searches capped at ``max_trials`` trials,
+the filter computing only its threshold statistic (the one that chooses: the other rankings are
+shown in the study's own report and change no choice); every choosing step still runs inside
+every outer fold. Each outer fold is cached in the store
 under its own key (a killed run resumes with the folds it finished) and the outer folds run in
 parallel on the study's executor (each fold's own fits run serially in its worker).
 """
