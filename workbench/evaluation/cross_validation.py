@@ -113,7 +113,10 @@ def _run_job(job: _Job) -> tuple[np.ndarray, float, float]:
     if job.decode is not None:
         pred = job.decode[pred]
     if job.store_root is not None and job.fit_key is not None:
-        FitStore(job.store_root).put(job.fit_key, StoredFit(pred, t1 - t0, t2 - t1), {"model": job.where})
+        try:
+            FitStore(job.store_root).put(job.fit_key, StoredFit(pred, t1 - t0, t2 - t1), {"model": job.where})
+        except OSError:  # a remote (Dask) worker without the study's folder: the caller stores it
+            pass
     return pred, t1 - t0, t2 - t1
 
 
