@@ -108,6 +108,7 @@ def test_a_late_failure_names_model_fold_and_runs_and_the_rerun_refits_nothing_d
     assert "model 'counting_test', repeat 2, fold 2" in text and "test runs" in text and "synthetic failure" in text
     assert len(counting.fits) == 4
     counting.fail_at = None
-    done = cross_validate("counting_test", ds, splits, seed=3, fits=fits)
+    rerun = FitStore(tmp_path / "cache")  # a new run: only the files on disk carry over
+    done = cross_validate("counting_test", ds, splits, seed=3, fits=rerun)
     assert len(counting.fits) == 4 + 2  # only the two folds that had not finished
     _same(done, cross_validate("counting_test", ds, splits, seed=3))

@@ -8,8 +8,10 @@ key is the hash of everything its predictions are a function of:
 * the fold's training and test row indices,
 * the fit seed (:func:`~workbench.evaluation.cross_validation.fold_seed`), the class order and
   the window layout,
-* the library versions and the workbench source fingerprint
-  (:func:`~workbench.engine.fingerprint.library_versions`), so an edited estimator refits.
+* the library versions (:func:`~workbench.engine.fingerprint.library_versions`) and the code
+  fingerprint of the fit loop and everything it imports (model zoo, estimators, data modules;
+  :func:`~workbench.engine.fingerprint.code_fingerprint`), so an edited estimator refits while an
+  edit of an unrelated stage does not.
 
 The value is the test-row predictions with the fit and predict seconds measured when it ran. It
 goes into the study's content-addressed :class:`~workbench.engine.store.ResultStore` (atomic
@@ -29,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from workbench.engine.fingerprint import hash_arrays, hash_json, library_versions
+from workbench.engine.fingerprint import code_fingerprint, hash_arrays, hash_json, library_versions
 from workbench.engine.store import ResultStore
 
 #: Bump when the meaning of a stored fit changes (its key or value layout).
@@ -76,7 +78,8 @@ class FitStore:
             classes: tuple[str, ...] | None, window: tuple[int, int] | None) -> str:
         """Key of one fit (see the module docstring for what it covers)."""
         if self._libraries is None:
-            self._libraries = hash_json(library_versions())
+            versions = {k: v for k, v in library_versions().items() if k != "workbench_source"}
+            self._libraries = hash_json({**versions, "code": code_fingerprint("workbench.evaluation.cross_validation")})
         return hash_json({"kind": "fit", "version": FIT_VERSION, "spec": spec, "matrix": matrix_key,
                           "rows": hash_arrays(np.asarray(train, np.int64), np.asarray(test, np.int64)),
                           "seed": int(seed), "classes": list(classes) if classes else None,
