@@ -32,8 +32,10 @@ _LN2 = np.log(2.0)
 
 
 def _xlnx(counts: np.ndarray) -> np.ndarray:
+    # log(0) = -inf and 0 * -inf = nan are computed and then replaced: one mask instead of two
+    # (the positive entries see the very same log, so the values are unchanged).
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(counts > 0, counts * np.log(np.where(counts > 0, counts, 1.0)), 0.0)
+        return np.where(counts > 0, counts * np.log(counts), 0.0)
 
 
 def entropy(counts: np.ndarray) -> np.ndarray:

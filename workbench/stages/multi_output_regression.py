@@ -19,7 +19,7 @@ from pydantic import Field, field_validator
 
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
-from workbench.evaluation.cross_validation import fold_seed
+from workbench.evaluation.cross_validation import cost_rank, fold_seed
 from workbench.evaluation.models import ModelSpec, build_model, coerce_models, model_label
 from workbench.stats import adjust_pvalues, corrected_ttest
 from workbench.stats.significance_rule import is_significant
@@ -97,6 +97,11 @@ def _fit_full(job):
     return build_model(spec, n_features=X.shape[1], seed=seed).fit(X, Y)
 
 
+def _fit_any(item):
+    kind, job = item
+    return _fit_one(job) if kind == "fold" else _fit_full(job)
+
+
 #: Labels of the constant baselines in the tables (training mean = ZeroR, training median).
 BASELINE_LABELS = {"ZeroR (mean)": np.mean, "median (baseline)": np.median}
 
@@ -137,8 +142,19 @@ def multi_output_regression(ctx, params: MultiOutputParams) -> MultiOutputResult
         for spec, lab in zip(params.models, labels, strict=True)
         for i, f in enumerate(folds)
     ]
-    with ctx.progress.task("multi-output fits", total=len(jobs)) as advance:
-        out = ctx.executor.map(_fit_one, jobs, on_done=advance)
+    # The final fits (every row, one per model) go into the same executor map as the per-repetition
+    # fits, costliest model first: no worker idles at the tail of either batch (the GA-BP final fit
+    # used to run alone after the repetitions). Same jobs and seeds as separate maps.
+    full_jobs = [(spec, X, Y, fold_seed(ctx.seed, lab + " (final)", 0))
+                 for spec, lab in zip(params.models, labels, strict=True)]
+    work = [("fold", j) for j in jobs] + [("final", j) for j in full_jobs]
+    order = sorted(range(len(work)), key=lambda k: -cost_rank(work[k][1][0].name))
+    with ctx.progress.task("multi-output fits (repetitions and final fits)", total=len(work)) as advance:
+        done = ctx.executor.map(_fit_any, [work[k] for k in order], on_done=advance)
+    results: list = [None] * len(work)
+    for k, r in zip(order, done, strict=True):
+        results[k] = r
+    out, finals = results[:len(jobs)], results[len(jobs):]
 
     rows = []
     first_preds = {}
@@ -189,9 +205,6 @@ def multi_output_regression(ctx, params: MultiOutputParams) -> MultiOutputResult
         ex[f"{t}_true"] = Y[test0[pick], k]
         for lab in labels:
             ex[f"{t}_{lab}"] = first_preds[lab][pick, k]
-    full_jobs = [(spec, X, Y, fold_seed(ctx.seed, lab + " (final)", 0)) for spec, lab in zip(params.models, labels, strict=True)]
-    with ctx.progress.task("final fits", total=len(full_jobs)) as advance:
-        finals = ctx.executor.map(_fit_full, full_jobs, on_done=advance)
     return MultiOutputResult(
         targets=targets,
         labels=labels,
