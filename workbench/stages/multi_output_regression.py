@@ -20,7 +20,8 @@ from pydantic import Field, field_validator
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation.cross_validation import cost_rank, fold_seed
-from workbench.evaluation.models import ModelSpec, build_model, coerce_models, model_label
+from workbench.evaluation.models import ModelSpec, build_model, coerce_models, model_identity, model_label
+from workbench.stages.context import StageContext
 from workbench.stats import adjust_pvalues, corrected_ttest
 from workbench.stats.significance_rule import is_significant
 
@@ -121,7 +122,7 @@ def _baseline_rows(Y: np.ndarray, folds, targets) -> list[dict]:
 
 
 @stage("multi_output_regression", version=1, params=MultiOutputParams)
-def multi_output_regression(ctx, params: MultiOutputParams) -> MultiOutputResult:
+def multi_output_regression(ctx: StageContext, params: MultiOutputParams) -> MultiOutputResult:
     """Multi-output slip regression over the repeated hold-outs (paper 002 Table 3)."""
     ds = ctx.dataset
     targets = tuple(params.targets or ds.extra.get("targets") or (ds.target,))
@@ -138,15 +139,14 @@ def multi_output_regression(ctx, params: MultiOutputParams) -> MultiOutputResult
     folds = ctx.splits.folds
     labels = tuple(model_label(s) for s in params.models)
     jobs = [
-        (spec, X, Y, f.train, f.test, fold_seed(ctx.seed, lab, i))
+        (spec, X, Y, f.train, f.test, fold_seed(ctx.seed, model_identity(spec), i))
         for spec, lab in zip(params.models, labels, strict=True)
         for i, f in enumerate(folds)
     ]
     # The final fits (every row, one per model) go into the same executor map as the per-repetition
     # fits, costliest model first: no worker idles at the tail of either batch (the GA-BP final fit
     # used to run alone after the repetitions). Same jobs and seeds as separate maps.
-    full_jobs = [(spec, X, Y, fold_seed(ctx.seed, lab + " (final)", 0))
-                 for spec, lab in zip(params.models, labels, strict=True)]
+    full_jobs = [(spec, X, Y, fold_seed(ctx.seed, model_identity(spec) + " (final)", 0)) for spec in params.models]
     work = [("fold", j) for j in jobs] + [("final", j) for j in full_jobs]
     order = sorted(range(len(work)), key=lambda k: -cost_rank(work[k][1][0].name))
     with ctx.progress.task("multi-output fits (repetitions and final fits)", total=len(work)) as advance:

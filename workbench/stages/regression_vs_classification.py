@@ -64,7 +64,8 @@ from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import ModelSpec, build_model, cross_validate, model_label
 from workbench.evaluation.cross_validation import discretise_codes, fold_seed
-from workbench.evaluation.models import coerce_models
+from workbench.evaluation.models import coerce_models, model_identity
+from workbench.stages.context import StageContext
 from workbench.stats import (
     adjust_pvalues,
     all_pairs,
@@ -74,6 +75,7 @@ from workbench.stats import (
     mcnemar_test,
     regression_scores,
 )
+from workbench.stats.gaussian import gaussian_class_probabilities
 from workbench.stats.metrics import UNDEFINED_KAPPA
 from workbench.stats.significance_rule import is_significant
 
@@ -100,20 +102,8 @@ def mean_nlpd(y: np.ndarray, mu: np.ndarray, sigma: np.ndarray) -> float:
 
 
 def class_probabilities(mu: np.ndarray, sigma: np.ndarray, edges: tuple[float, ...]) -> np.ndarray:
-    """``P[i, c] = Phi((hi_c - mu_i) / sigma_i) - Phi((lo_c - mu_i) / sigma_i)``; the outer edges are +/-inf.
-
-    Rows sum to one. A zero ``sigma`` gives the indicator of the class ``mu`` falls in (lower
-    edge inclusive, as :func:`workbench.estimators.discretise`).
-    """
-    mu = np.asarray(mu, float)[:, None]
-    sigma = np.asarray(sigma, float)[:, None]
-    cuts = np.concatenate([[-np.inf], np.asarray(edges, float), [np.inf]])[None, :]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = (cuts - mu) / sigma
-    z = np.where(sigma > 0, z, np.where(cuts > mu, np.inf, -np.inf))  # P(slip < cut), cut > mu
-    z[:, 0], z[:, -1] = -np.inf, np.inf
-    cdf = norm.cdf(z)
-    return np.diff(cdf, axis=1)
+    """``P[i, c] = Phi((hi_c - mu_i) / sigma_i) - Phi((lo_c - mu_i) / sigma_i)``: :func:`workbench.stats.gaussian_class_probabilities`."""
+    return gaussian_class_probabilities(mu, sigma, edges)
 
 
 def reliability_table(prob: np.ndarray, observed: np.ndarray, labels: tuple[str, ...], n_bins: int) -> pd.DataFrame:
@@ -694,7 +684,7 @@ def _subsets(features, params, wrapper) -> list[tuple[str, ...]]:
 
 
 @stage("regression_vs_classification", version=1, params=RegressionVsClassificationParams)
-def regression_vs_classification(ctx, params: RegressionVsClassificationParams, *,
+def regression_vs_classification(ctx: StageContext, params: RegressionVsClassificationParams, *,
                                  wrapper_selection: Any = None) -> RegressionVsClassificationResult:
     """GPR/SVR/KRR discretised vs classifiers under hold-out, repeated CV and leave-runs-out (paper 000)."""
     ds = _class_dataset(ctx.dataset, params)
@@ -719,7 +709,7 @@ def regression_vs_classification(ctx, params: RegressionVsClassificationParams, 
     for pname, (splits, _) in plan.items():
         for spec in main_specs:
             for i, fold in enumerate(splits.folds):
-                seed = fold_seed(ctx.seed, f"{pname}/{spec.display}", i)
+                seed = fold_seed(ctx.seed, f"{pname}/{model_identity(spec)}", i)
                 jobs.append(_RegJob(spec, params, X, y_cont, fold.train, fold.test, seed, True))
                 index.append(("main", pname, i))
     ablation_jobs: list[tuple[str, tuple[str, ...]]] = []
@@ -737,7 +727,7 @@ def regression_vs_classification(ctx, params: RegressionVsClassificationParams, 
         for spec in params.regressors:
             for subset in subsets:
                 cols = [features.index(f) for f in subset]
-                seed = fold_seed(ctx.seed, f"ablation/{spec.display}/{'+'.join(subset)}", 0)
+                seed = fold_seed(ctx.seed, f"ablation/{model_identity(spec)}/{'+'.join(subset)}", 0)
                 jobs.append(_RegJob(spec, params, X[:, cols], y_cont, train, fold.test, seed, False))
                 index.append(("ablation", spec.display, len(ablation_jobs)))
                 ablation_jobs.append((spec.display, subset))
