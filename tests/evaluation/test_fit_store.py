@@ -112,3 +112,14 @@ def test_a_late_failure_names_model_fold_and_runs_and_the_rerun_refits_nothing_d
     done = cross_validate("counting_test", ds, splits, seed=3, fits=rerun)
     assert len(counting.fits) == 4 + 2  # only the two folds that had not finished
     _same(done, cross_validate("counting_test", ds, splits, seed=3))
+
+
+def test_a_relabelled_model_reads_the_same_fits(tmp_path, counting):
+    ds, splits = _setup()
+    fits = FitStore(tmp_path / "cache")
+    a = cross_validate("counting_test", ds, splits, seed=3, fits=fits)
+    n = len(counting.fits)
+    b = cross_validate(ModelSpec(name="counting_test", label="the same model, named otherwise"), ds, splits, seed=3,
+                       fits=fits)
+    assert len(counting.fits) == n and b.label == "the same model, named otherwise"
+    np.testing.assert_array_equal(a.oof, b.oof)

@@ -260,8 +260,9 @@ def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: d
     jobs = []
     for i in fold_ids:
         fold = splits.folds[i]
-        fseed = fold_seed(seed, model_identity(spec), i)
-        fit_key = (fits.key(spec, matrix_key, fold.train, fold.test, fseed, labels, window)
+        identity = model_identity(spec)
+        fseed = fold_seed(seed, identity, i)
+        fit_key = (fits.key(identity, matrix_key, fold.train, fold.test, fseed, labels, window)
                    if fits is not None else None)
         jobs.append(_Job(spec, X, fit_y, fold.train, fold.test, fseed, len(labels or ()), decode, labels, window,
                          _where(label, fold, groups, group), str(fits.root) if fits is not None else None, fit_key))

@@ -3,7 +3,9 @@
 One *fit* is one model fitted on one fold's training rows and asked for that fold's test rows. Its
 key is the hash of everything its predictions are a function of:
 
-* the model spec (zoo name, label and parameters; the label enters the fold seed),
+* the model's identity (zoo name, parameters and row cap: :attr:`ModelSpec.identity`; not its
+  display label, which changes no prediction -- so a protocol comparison's "gradient boosting
+  (all window features)" reads the baselines' ``gradient_boosting`` fits on the same folds),
 * the content of the model matrix (the feature columns, or the raw windows) and of the fitted target,
 * the fold's training and test row indices,
 * the fit seed (:func:`~workbench.evaluation.cross_validation.fold_seed`), the class order and
@@ -74,13 +76,13 @@ class FitStore:
             parts.append(np.asarray(decode))
         return hash_arrays(*parts)
 
-    def key(self, spec: Any, matrix_key: str, train: np.ndarray, test: np.ndarray, seed: int,
+    def key(self, identity: str, matrix_key: str, train: np.ndarray, test: np.ndarray, seed: int,
             classes: tuple[str, ...] | None, window: tuple[int, int] | None) -> str:
         """Key of one fit (see the module docstring for what it covers)."""
         if self._libraries is None:
             versions = {k: v for k, v in library_versions().items() if k != "workbench_source"}
             self._libraries = hash_json({**versions, "code": code_fingerprint("workbench.evaluation.cross_validation")})
-        return hash_json({"kind": "fit", "version": FIT_VERSION, "spec": spec, "matrix": matrix_key,
+        return hash_json({"kind": "fit", "version": FIT_VERSION, "model": identity, "matrix": matrix_key,
                           "rows": hash_arrays(np.asarray(train, np.int64), np.asarray(test, np.int64)),
                           "seed": int(seed), "classes": list(classes) if classes else None,
                           "window": list(window) if window else None, "libraries": self._libraries})
