@@ -21,8 +21,10 @@ by step: for each step's pick, its inner CV mean (what a paper would report) min
 the growth of the gap from one step to the next is what that step's choosing added.
 
 A lighter inner protocol is allowed and said in the result (``protocol``): ``inner_splits`` x
-``inner_repeats`` folds instead of the study's, Optuna searches capped at ``max_trials`` trials;
-every choosing step still runs inside every outer fold. Each outer fold is cached in the store
+``inner_repeats`` folds instead of the study's, Optuna searches capped at ``max_trials`` trials,
+the filter computing only its threshold statistic (the one that chooses: the other rankings are
+shown in the study's own report and change no choice); every choosing step still runs inside
+every outer fold. Each outer fold is cached in the store
 under its own key (a killed run resumes with the folds it finished) and the outer folds run in
 parallel on the study's executor (each fold's own fits run serially in its worker).
 """
@@ -119,8 +121,10 @@ class _OuterJob:
 
 def _lighter(name: str, p: Any, params: NestedEstimateParams) -> Any:
     """The study's stage params with the allowed lightening (and without anything reading outside the pool)."""
-    if name == "filter_selection" and p.rows != "pool":
-        return p.model_copy(update={"rows": "pool"})
+    if name == "filter_selection":
+        # Only the threshold statistic chooses (the features it marks irrelevant); the other
+        # rankings are shown in the study's own report and change nothing downstream.
+        return p.model_copy(update={"rows": "pool", "methods": (p.threshold_method,)})
     if name == "tuning":
         search = {k: f.model_copy(update={"n_trials": min(f.n_trials, params.max_trials or f.n_trials)})
                   for k, f in p.search.items()}
