@@ -48,6 +48,7 @@ def toy_dataset() -> Dataset:
 def make_toy_context(dataset: Dataset | None = None, *, protocol: str = "repeated_kfold", n_splits: int = 3,
                      n_repeats: int = 2, seed: int = 0, workdir=None, n_jobs: int = 1, **split_kw):
     """A RunContext over a toy dataset, for calling one stage directly in a test."""
+    import tempfile
     from pathlib import Path
 
     from workbench.config import SplitConfig
@@ -66,7 +67,8 @@ def make_toy_context(dataset: Dataset | None = None, *, protocol: str = "repeate
     )
     splits = make_splits(split_cfg, dataset.y, seed=seed, groups=dataset.groups, task=dataset.task)
     return RunContext(config=config, dataset=dataset, splits=splits, seed=seed, executor=JoblibExecutor(n_jobs),
-                      workdir=Path(workdir) if workdir else Path(".workbench-test"))
+                      # A fresh folder, not one in the checkout: stages store their fits in the workdir.
+                      workdir=Path(workdir) if workdir else Path(tempfile.mkdtemp(prefix="wb-test-")))
 
 
 @pytest.fixture

@@ -10,6 +10,8 @@ from tests.conftest import make_toy_dataset
 from workbench.data.dataset import Dataset
 from workbench.engine.fingerprint import hash_frame
 from workbench.engine.store import ResultStore
+from workbench.stages.filter_selection import FilterSelectionParams
+from workbench.stages.nested_estimate import NestedEstimateParams, _lighter
 from workbench.study import parse_study, run_study
 
 
@@ -131,3 +133,10 @@ def test_gap_table_hand_computed():
     err = gap_table(frames.rename(columns={"inner_accuracy": "inner_mae", "outer_accuracy": "outer_mae"}), {},
                     ("mae",), -1.0).set_index("step")
     assert err.loc["feature selection", "gap"] == pytest.approx(-0.11)  # for an error, inner < outer is optimism
+
+
+def test_inner_filter_computes_only_the_statistic_that_chooses():
+    study = FilterSelectionParams(threshold=0.2, threshold_method="info_gain", rows="all")
+    inner = _lighter("filter_selection", study, NestedEstimateParams())
+    assert inner.methods == ("info_gain",) and inner.rows == "pool"
+    assert (inner.threshold, inner.threshold_method) == (study.threshold, study.threshold_method)
