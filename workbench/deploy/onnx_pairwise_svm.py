@@ -1,22 +1,20 @@
 """skl2onnx converters for the zoo's ``svm`` (:class:`~workbench.estimators.pairwise_svm.PairwiseLinearSVC`) and ``mlp``.
 
-The estimator is a scikit-learn ``OneVsOneClassifier`` of ``LinearSVC``s, so skl2onnx's own
-one-vs-one converter builds the graph (every pairwise decision value, the votes plus normalised
-confidences of ``_ovr_decision_function``, their arg-max). That converter ends in the *index*
-of the winning class (``int64``) whatever the labels are; this wrapper maps the index to the
-label (``ai.onnx.ml.LabelEncoder``: index ``k`` -> ``classes_[k]``, string or integer labels)
-and flattens it to ``[N]``, as every other classifier's ``label`` output.
+The svm is built by hand from its binary SVMs (skl2onnx's one-vs-one converter reproduces
+scikit-learn's confidence tie-break, not the vote rule of :class:`PairwiseLinearSVC`, and ends in
+an int64 class index): decision values ``X W + b`` of every pair, their wins, the votes with the
+tie-break (``vote_matrix_``, ``vote_offset_``), arg-max, and ``ai.onnx.ml.LabelEncoder`` from
+index to label (string or integer labels). Outputs ``label`` ``[N]`` and the vote scores.
+The mlp is an ``MLPClassifier``: skl2onnx's own converter applies unchanged.
 """
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 from skl2onnx import update_registered_converter
-from skl2onnx.common.data_types import Int64TensorType
+from skl2onnx.common.data_types import guess_proto_type
 from skl2onnx.operator_converters.multilayer_perceptron import convert_sklearn_mlp_classifier
-from skl2onnx.operator_converters.one_vs_one_classifier import convert_one_vs_one_classifier
+from skl2onnx.proto import onnx_proto
 from skl2onnx.shape_calculators.linear_classifier import calculate_linear_classifier_output_shapes
 
 from workbench.estimators.batched_mlp import BatchedMLPClassifier
@@ -26,23 +24,44 @@ ALIAS = "WorkbenchPairwiseLinearSVC"
 
 
 def convert_pairwise_linear_svc(scope, operator, container) -> None:
-    """skl2onnx converter: the one-vs-one graph, then class index -> class label."""
-    index = scope.declare_local_variable("ovo_class_index", Int64TensorType())
-    inner = SimpleNamespace(inputs=operator.inputs, outputs=[index, operator.outputs[1]],
-                            raw_operator=operator.raw_operator)
-    convert_one_vs_one_classifier(scope, inner, container)
-    classes = operator.raw_operator.classes_
-    flat = scope.get_unique_variable_name("ovo_class_index_flat")
-    shape = scope.get_unique_variable_name("flat_shape")
-    container.add_initializer(shape, 7, [1], [-1])  # 7 = TensorProto.INT64
-    container.add_node("Reshape", [index.onnx_name, shape], [flat], name=scope.get_unique_operator_name("Reshape"))
-    keys = list(range(len(classes)))
+    """skl2onnx converter: pairwise linear decision values, votes with the tie-break, arg-max, label.
+
+    ``scores = (X W + b > 0) @ vote_matrix_ + vote_offset_`` (the estimator's ``decision_function``);
+    ``label = classes_[argmax(scores)]``.
+    """
+    op = operator.raw_operator
+    proto = guess_proto_type(operator.inputs[0].type)
+    if proto != onnx_proto.TensorProto.DOUBLE:
+        proto = onnx_proto.TensorProto.FLOAT
+    dtype = np.float64 if proto == onnx_proto.TensorProto.DOUBLE else np.float32
+    weights = np.column_stack([est.coef_.ravel() for est in op.estimators_]).astype(dtype)
+    bias = np.array([float(est.intercept_[0]) for est in op.estimators_], dtype=dtype)
+
+    def const(name, value):
+        full = scope.get_unique_variable_name(name)
+        container.add_initializer(full, proto, list(value.shape), value.ravel().tolist())
+        return full
+
+    def node(kind, inputs, **attrs):
+        out = scope.get_unique_variable_name(kind.lower())
+        container.add_node(kind, inputs, [out], name=scope.get_unique_operator_name(kind), **attrs)
+        return out
+
+    decision = node("Add", [node("MatMul", [operator.inputs[0].full_name, const("pair_w", weights)]),
+                            const("pair_b", bias)])
+    wins = node("Cast", [node("Greater", [decision, const("zero", np.zeros(1, dtype))])], to=proto)
+    scores = node("Add", [node("MatMul", [wins, const("votes", op.vote_matrix_.astype(dtype))]),
+                          const("vote_offset", op.vote_offset_.astype(dtype))])
+    container.add_node("Identity", [scores], [operator.outputs[1].full_name], name=scope.get_unique_operator_name("Id"))
+    index = node("ArgMax", [scores], axis=1, keepdims=0)
+    classes = op.classes_
     if np.issubdtype(np.asarray(classes).dtype, np.integer):
         values = {"values_int64s": [int(c) for c in classes]}
     else:
         values = {"values_strings": [str(c) for c in classes]}
-    container.add_node("LabelEncoder", [flat], [operator.outputs[0].full_name], op_domain="ai.onnx.ml", op_version=2,
-                       name=scope.get_unique_operator_name("LabelEncoder"), keys_int64s=keys, **values)
+    container.add_node("LabelEncoder", [index], [operator.outputs[0].full_name], op_domain="ai.onnx.ml", op_version=2,
+                       name=scope.get_unique_operator_name("LabelEncoder"), keys_int64s=list(range(len(classes))),
+                       **values)
 
 
 def register() -> None:

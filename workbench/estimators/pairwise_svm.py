@@ -38,9 +38,11 @@ from __future__ import annotations
 
 from numbers import Integral, Real
 
+import numpy as np
 from sklearn.multiclass import OneVsOneClassifier
 from sklearn.svm import LinearSVC
 from sklearn.utils._param_validation import Interval
+from sklearn.utils.validation import check_is_fitted, validate_data
 
 
 class PairwiseLinearSVC(OneVsOneClassifier):
@@ -49,8 +51,12 @@ class PairwiseLinearSVC(OneVsOneClassifier):
     A :class:`sklearn.multiclass.OneVsOneClassifier` of
     ``LinearSVC(loss="hinge", dual=True)`` whose parameters are those of the binary SVMs, so a
     study can set ``C`` directly (``{name: svm, params: {C: 10}}``) and the tuning stage can search
-    it. Prediction is scikit-learn's one-vs-one rule: most pairwise votes, ties broken by the
-    summed (normalised) decision values.
+    it. Prediction is the pairwise vote of libsvm and Weka's SMO: each pair ``(i, j)`` votes ``j``
+    when its decision value is positive, else ``i``; the class with most votes wins, a tie goes
+    to the first of the tied classes in ``classes_`` (libsvm's rule; Weka's SMO takes the first in
+    the ARFF's declared order). scikit-learn's ``OneVsOneClassifier`` instead breaks ties by summed
+    decision values, which on three classes decides every three-way tie (one vote each) -- on
+    folds that extrapolate to unseen runs those are up to 8 % of the rows.
 
     Parameters
     ----------
@@ -73,6 +79,8 @@ class PairwiseLinearSVC(OneVsOneClassifier):
     classes_ : ndarray of shape (n_classes,)
     pairwise_indices_ : None
     n_features_in_ : int
+    vote_matrix_, vote_offset_ : ndarray
+        ``votes = (decision values > 0) @ vote_matrix_ + vote_offset_`` (with the tie-break).
     n_iter_ : int
         Most coordinate-descent passes any binary SVM took (``max_iter``: it stopped before
         meeting ``tol``; scikit-learn then warns).
@@ -113,7 +121,54 @@ class PairwiseLinearSVC(OneVsOneClassifier):
         """
         super().fit(X, y, **fit_params)
         self.n_iter_ = int(max(int(est.n_iter_) for est in self.estimators_))
+        # votes = wins @ vote_matrix_ + vote_offset_: pair (i, j) gives j a vote on a win, else i.
+        n_classes = len(self.classes_)
+        pairs = [(i, j) for i in range(n_classes) for j in range(i + 1, n_classes)]
+        matrix = np.zeros((len(pairs), n_classes))
+        offset = (n_classes - np.arange(n_classes)) / (n_classes + 1.0)  # tie-break: first class first
+        for k, (i, j) in enumerate(pairs):
+            matrix[k, j] += 1.0
+            matrix[k, i] -= 1.0
+            offset[i] += 1.0
+        self.vote_matrix_, self.vote_offset_ = matrix, offset
         return self
+
+    def decision_function(self, X) -> np.ndarray:
+        """Votes per class plus a tie-break below one vote: ``votes_k + (K - k) / (K + 1)``.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+
+        Returns
+        -------
+        ndarray of shape (n_samples, n_classes), or (n_samples,) for two classes
+            Its arg-max is :meth:`predict` (the integer part is the number of pairwise votes).
+            Two classes: the one SVM's decision value (positive: the second class), the
+            scikit-learn convention.
+        """
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False)
+        if len(self.classes_) == 2:
+            return self.estimators_[0].decision_function(X)
+        wins = np.column_stack([est.decision_function(X) > 0 for est in self.estimators_]).astype(float)
+        return wins @ self.vote_matrix_ + self.vote_offset_
+
+    def predict(self, X) -> np.ndarray:
+        """The class with most pairwise votes (ties: the first in ``classes_``).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+
+        Returns
+        -------
+        ndarray of shape (n_samples,)
+        """
+        scores = self.decision_function(X)
+        if scores.ndim == 1:
+            return self.classes_[(scores > 0).astype(int)]
+        return self.classes_[np.argmax(scores, axis=1)]
 
     @property
     def estimator(self) -> LinearSVC:
