@@ -68,7 +68,16 @@ class LabelConfig(Strict):
         return self
 
 
-class SimulatedSingleWheel(Strict):
+class Source(Strict):
+    """Base of the data sources: each declares whether it computes features by a recipe."""
+
+    @property
+    def feature_recipe(self) -> FeatureRecipe | None:
+        """The recipe by which this source turns raw streams into features; None for a feature table."""
+        return None
+
+
+class SimulatedSingleWheel(Source):
     """The built-in terramechanics simulator of the MIT single-wheel testbed (simulated data)."""
 
     source: Literal["simulated_single_wheel"]
@@ -81,8 +90,12 @@ class SimulatedSingleWheel(Strict):
     features: FeatureRecipe = FeatureRecipe()
     labels: LabelConfig = LabelConfig()
 
+    @property
+    def feature_recipe(self) -> FeatureRecipe | None:
+        return self.features
 
-class TableSource(Strict):
+
+class TableSource(Source):
     """A feature table supplied by the user: CSV, Parquet or ARFF."""
 
     source: Literal["table"]
@@ -213,7 +226,7 @@ class WindowSpec(Strict):
 WindowFeature = Literal["mean", "std", "min", "max", "skew", "kurtosis", "rms", "welch_bands", "spectral_centroid"]
 
 
-class RawRunsSource(Strict):
+class RawRunsSource(Source):
     """Multi-rate raw robot logs: one folder per class, several streams per run (e.g. BorealTC)."""
 
     source: Literal["raw_runs"]
@@ -274,7 +287,7 @@ class RawRunsSource(Strict):
         return self
 
 
-class SimulatedRover(Strict):
+class SimulatedRover(Source):
     """The built-in six-wheel rover simulator of paper 002's ground tests (simulated data)."""
 
     source: Literal["simulated_rover"]
@@ -424,7 +437,7 @@ def _read_yaml(path: Path) -> Any:
     return read_study_yaml(path)
 
 
-def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None) -> StudyConfig:
+def parse_study(raw: Any, source: str, registry: Mapping[str, Any]) -> StudyConfig:
     """Validate a parsed study mapping into a :class:`StudyConfig`.
 
     Parameters
@@ -434,11 +447,9 @@ def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None
     source
         File name used in error messages.
     registry
-        Stage name -> stage spec (anything with a ``Params`` pydantic model). Defaults to the
-        built-in stages.
+        Stage name -> stage spec (anything with a ``Params`` pydantic model). The schema does
+        not know the stages; :func:`workbench.study.load_study` passes the built-in ones.
     """
-    if registry is None:
-        from workbench.stages import REGISTRY as registry  # noqa: N811 - late import avoids a cycle
     if not isinstance(raw, Mapping):
         raise ConfigError(f"expected a mapping at the top level, got {type(raw).__name__}", source=source)
     try:
@@ -475,7 +486,10 @@ def parse_study(raw: Any, source: str, registry: Mapping[str, Any] | None = None
     return study.model_copy(update={"stages": validated})
 
 
-def load_study(path: str | Path, registry: Mapping[str, Any] | None = None) -> StudyConfig:
-    """Read and validate a study file. Raises :class:`ConfigError` with a precise message."""
+def load_study(path: str | Path, registry: Mapping[str, Any]) -> StudyConfig:
+    """Read and validate a study file against ``registry``. Raises :class:`ConfigError` with a precise message.
+
+    :func:`workbench.study.load_study` is the same with the built-in stages.
+    """
     path = Path(path)
     return parse_study(_read_yaml(path), str(path), registry)

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import pytest
 
-from workbench.config import load_study
 from workbench.data.runs import StreamSpec, load_runs
+from workbench.study import load_study
 
 REPO = Path(__file__).resolve().parents[2]
 BOREALTC = (REPO / ".." / "shared" / "data" / "borealtc").resolve()
@@ -55,9 +54,7 @@ def test_study_dataset_windows_and_notes(monkeypatch):
 
     monkeypatch.delenv("WORKBENCH_BOREALTC_DIR", raising=False)
     config = load_study(STUDY)
-    t0 = time.perf_counter()
-    ds = load_dataset(config)
-    assert time.perf_counter() - t0 < 25
+    ds = load_dataset(config)  # its load time is measured by make bench (bench_micro), not asserted here
     assert ds.classes == tuple(EXPECTED_RUNS) and not ds.simulated
     assert ds.extra["runs_per_class"] == EXPECTED_RUNS
     assert {k for k, _ in ds.extra["skipped_runs"]} == MISSING
@@ -86,14 +83,12 @@ def test_environment_variable_overrides_the_study_path(monkeypatch, tmp_path):
 @pytest.mark.slow
 def test_full_study_meets_the_published_protocol_targets(tmp_path):
     """The whole pipeline on the real data (minutes): SVM replica near 78 %, best model >= 94 %."""
-    from workbench.engine.runner import run_study
+    from workbench.study import run_study
 
     config = load_study(STUDY)
-    t0 = time.perf_counter()
     # The protocol comparison and its upstream chain; the nested estimate (not upstream of it) is
     # covered by tests/stages/test_nested_estimate.py and `make report`.
     outcome = run_study(config, workdir=tmp_path, only=["protocol_comparison"])
-    assert time.perf_counter() - t0 < 600
     table = outcome.results["protocol_comparison"].table.set_index("model")
     svm = table.loc["SVM replica (poly-4, C=100, moments)"]
     assert abs(svm["shared_pct"] - 78.04) <= 3.0

@@ -61,9 +61,9 @@ from sklearn.pipeline import Pipeline
 from sklearn.tree import DecisionTreeClassifier, DecisionTreeRegressor
 
 from workbench.deploy.onnx_pairwise_svm import register as register_zoo_converters
-from workbench.deploy.predict import final_step
 from workbench.errors import UserError, WorkbenchError
 from workbench.estimators.batched_mlp import BatchedMLPClassifier
+from workbench.estimators.introspection import final_step
 from workbench.estimators.pairwise_svm import PairwiseLinearSVC
 from workbench.evaluation.models import model_label
 

@@ -1,6 +1,6 @@
 """Stage ``calibration``: the simulated dataset side by side with what papers 000/001 report.
 
-Computed by the run on the study's own dataset with :func:`workbench.sim.calibration.calibration_table`
+Computed by the run on the study's own dataset with :func:`workbench.evaluation.calibration.calibration_table`
 (class balance, distribution shapes, Weka-style Pearson merits, OneR / tree / MLP accuracy on a
 70/30 hold-out, torque-only vs all-features MAE); the paper side comes from the shipped
 ``data/calibration/paper_figures.csv`` (each figure with its source). Only meaningful for the
@@ -13,13 +13,14 @@ from dataclasses import dataclass
 
 import pandas as pd
 
+from workbench.data.features import TORQUE_ABS, variance_column, variance_feature
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
-from workbench.sim.calibration import PAPER_FIGURES, calibration_table
+from workbench.evaluation.calibration import PAPER_FIGURES, calibration_table
+from workbench.stages.context import StageContext
 
-#: study feature name -> the calibration module's name for it
-_NAMES = {"torque_abs": "torque_abs", "var_accel_x": "accel_x_var", "var_gyro_y": "gyro_y_var",
-          "var_accel_z": "accel_z_var"}
+#: study feature name -> the calibration module's (feature-table) name for it
+_NAMES = {TORQUE_ABS: TORQUE_ABS, **{variance_feature(s): variance_column(s) for s in ("accel_x", "gyro_y", "accel_z")}}
 
 
 class CalibrationParams(StageParams):
@@ -34,7 +35,7 @@ class CalibrationResult:
 
 
 @stage("calibration", version=1, params=CalibrationParams, reads=(PAPER_FIGURES,))
-def calibration(ctx, params: CalibrationParams) -> CalibrationResult:
+def calibration(ctx: StageContext, params: CalibrationParams) -> CalibrationResult:
     """Paper vs simulator figures for the built-in single-wheel dataset."""
     ds = ctx.dataset
     missing = [f for f in _NAMES if f not in ds.frame]
