@@ -17,14 +17,17 @@ time linear in the rows, except that it treats the bias as the weight of a const
 value ``intercept_scaling``: the penalty on ``b`` is ``(b / s)^2 / 2`` instead of 0. With
 ``s = 3`` on [0, 1] features the bias is penalised 1/9 as much as a weight; on the default
 single-wheel table (12,576 rows, 5 folds) the predictions agree with ``SVC(kernel="linear")`` on
-99.89 % of test rows (``s = 1``: 99.70 %), at about a tenth of the cost. Larger ``s`` slows the
+99.89 % of test rows (``s = 1``: 99.70 %; both with scikit-learn's tie rule, below), at about a tenth of the cost. Larger ``s`` slows the
 coordinate descent (``s = 100`` did not converge in 10,000 passes).
 
-On folds that hold out whole runs (the single-wheel study's grouped CV) the problem is badly
-conditioned and the solvers part more: on one such fold this model, libsvm and Weka's SMO
-itself agree on only ~92 % of test rows, and neither ``intercept_scaling`` (1 to 30) nor a
-tenfold tighter ``tol`` changes this model's predictions there -- the differences come from
-where libsvm and Weka stop (their 1e-3 KKT tolerance), not from the bias penalty.
+On folds that hold out whole runs (the single-wheel study's grouped CV) many test rows lie
+where the three pairwise SVMs give one vote each (a three-way tie; ~8 % of one such fold). The
+binary SVMs of this model and of libsvm agree there too (>= 99.96 % of signs); only the tie rule
+decides, so this model uses libsvm's (see :class:`PairwiseLinearSVC`): with scikit-learn's
+``OneVsOneClassifier`` rule (summed confidences) it disagreed with ``SVC(kernel="linear")`` on
+193 rows of that fold, all of them ties, and on 0 with the vote rule. Weka's SMO sends a tie to
+the first class in the ARFF's declared order, not the sorted one, so on such folds its class
+differs from both on the tied rows.
 
 References
 ----------

@@ -14,9 +14,9 @@ estimator through ``set_params``. Defaults follow Weka where paper 001 used Weka
   It solves SMO's problem except for a small penalty on the bias (see that module), at a
   fraction of libsvm's cost (``SVC(kernel="linear")``, whose kernel solver grows with rows
   squared; it was this key's model before): same decisions on 99.9 % of rows under random
-  10-fold CV of the single-wheel table; on the study's grouped folds, which extrapolate to
-  unseen runs, the three solvers (this one, libsvm, Weka's SMO) part on up to 8 % of a fold's
-  rows and this one agrees with Weka's SMO at least as often as libsvm does.
+  10-fold CV of the single-wheel table, with libsvm's pairwise vote and tie rule (ties to the
+  first sorted class; Weka's SMO: the first declared class, which matters on the grouped folds'
+  three-way ties).
 - ``mlp``: one hidden layer of (n_features + n_classes) / 2 sigmoid units on standardised inputs
   (Weka's 'a' default). Trained with Adam and early stopping rather than Weka's 500 epochs of
   plain back-propagation, to keep 10x10 CV affordable; mini-batches of 1,000 rows at learning
