@@ -150,6 +150,8 @@ def per_model_walls(table: Path, work: Path, target: str) -> dict:
     ds = load_dataset(config)
     splits = make_splits(config.splits, ds.y, seed=config.seed, groups=ds.groups, task=ds.task)
     out: dict[str, dict] = {}
+    with JoblibExecutor(n_jobs=2) as warm:  # start the worker pool once (loky reuses it), outside the timings
+        warm.map(abs, [0, 1])
     for _, _, model in SCHEMES:
         out[model] = {}
         for workers, executor in (("1", SerialExecutor()), ("2", JoblibExecutor(n_jobs=2))):
