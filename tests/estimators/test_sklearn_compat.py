@@ -3,8 +3,10 @@
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from workbench.estimators import OneRClassifier, ZeroRClassifier
+from workbench.estimators.ridge_loo import RidgeLOOClassifier
 
 
-@parametrize_with_checks([ZeroRClassifier(), OneRClassifier(), OneRClassifier(min_bucket_size=1)])
+@parametrize_with_checks([ZeroRClassifier(), OneRClassifier(), OneRClassifier(min_bucket_size=1),
+                          RidgeLOOClassifier()])
 def test_sklearn_compatible(estimator, check):
     check(estimator)

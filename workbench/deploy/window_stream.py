@@ -37,6 +37,7 @@ def compile_window_predictor(model):
     from sklearn.pipeline import Pipeline
     from sklearn.preprocessing import StandardScaler
 
+    from workbench.estimators.ridge_loo import RidgeLOOClassifier
     from workbench.estimators.rocket import ChannelScaler, RocketTransform
 
     est = model.estimator
@@ -49,7 +50,8 @@ def compile_window_predictor(model):
 
     steps = [s for _, s in est.steps] if isinstance(est, Pipeline) else []
     if (len(steps) != 4 or not isinstance(steps[0], ChannelScaler) or not isinstance(steps[1], RocketTransform)
-            or not isinstance(steps[2], StandardScaler) or not isinstance(steps[3], RidgeClassifierCV | RidgeCV)
+            or not isinstance(steps[2], StandardScaler)
+            or not isinstance(steps[3], RidgeClassifierCV | RidgeLOOClassifier | RidgeCV)
             or steps[0].n_tabular_ or steps[1].n_tabular_):
         return generic
     chan, rocket, std, head = steps
@@ -60,7 +62,7 @@ def compile_window_predictor(model):
     sd = std.scale_ if std.with_std and std.scale_ is not None else 1.0
     coef, intercept = np.asarray(head.coef_, np.float64), np.asarray(head.intercept_, np.float64)
     buf = np.empty((1, chan.n_channels, chan.length), np.float32)
-    if isinstance(head, RidgeClassifierCV):
+    if isinstance(head, RidgeClassifierCV | RidgeLOOClassifier):
         labels = [str(c) for c in head.classes_]
 
         def classify(window: np.ndarray):

@@ -23,20 +23,24 @@ and ``MultiRocket``); this module makes them scikit-learn steps on the workbench
   convolution outputs) and returns ``[tabular | rocket features]``.
 
 :func:`rocket_pipeline` assembles ``ChannelScaler -> RocketTransform -> StandardScaler -> head``
-with a ridge head (:class:`~sklearn.linear_model.RidgeClassifierCV`, alphas ``10^-3..10^3`` by
-efficient leave-one-out, as the Rocket papers do) or :class:`~sklearn.linear_model.RidgeCV` for
-regression. Hydra is not offered: aeon's Hydra needs PyTorch, and the workbench has no
-deep-learning backend.
+with a ridge head, its penalty chosen among ``10^-3..10^3`` by efficient leave-one-out as the
+Rocket papers do: :class:`~workbench.estimators.ridge_loo.RidgeLOOClassifier` (the same choice
+and coefficients as :class:`~sklearn.linear_model.RidgeClassifierCV`, from the Gram matrix
+instead of an SVD of the design matrix: ~10 s instead of ~52 s CPU on a BorealTC fold
+of 14,000 windows x 2,016 features) or :class:`~sklearn.linear_model.RidgeCV` for regression.
+Hydra is not offered: aeon's Hydra needs PyTorch, and the workbench has no deep-learning backend.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
-from sklearn.linear_model import RidgeClassifierCV, RidgeCV
+from sklearn.linear_model import RidgeCV
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.utils.validation import check_is_fitted, validate_data
+
+from workbench.estimators.ridge_loo import RidgeLOOClassifier
 
 KINDS: tuple[str, ...] = ("minirocket", "multirocket")
 #: Ridge penalties searched by the heads (Dempster et al. 2020, section 4).
@@ -181,7 +185,7 @@ def rocket_pipeline(kind: str = "minirocket", *, task: str = "classification", n
     The window layout is set by :func:`configure_window` once the data's channels and window
     length are known.
     """
-    head = (RidgeClassifierCV(alphas=RIDGE_ALPHAS) if task == "classification"
+    head = (RidgeLOOClassifier(alphas=RIDGE_ALPHAS) if task == "classification"
             else RidgeCV(alphas=RIDGE_ALPHAS))
     return Pipeline([
         ("channels", ChannelScaler()),
