@@ -50,10 +50,11 @@ def make_toy_context(dataset: Dataset | None = None, *, protocol: str = "repeate
     """A RunContext over a toy dataset, for calling one stage directly in a test."""
     from pathlib import Path
 
-    from workbench.config import SplitConfig, parse_study
+    from workbench.config import SplitConfig
     from workbench.data.splits import make_splits
     from workbench.engine.context import RunContext
     from workbench.engine.executor import JoblibExecutor
+    from workbench.study import parse_study
 
     dataset = dataset or make_toy_dataset()
     split_cfg = SplitConfig(protocol=protocol, n_splits=n_splits, n_repeats=n_repeats, **split_kw)

@@ -2,6 +2,10 @@
 
 User errors (bad study file, bad data, bad artefact) print one paragraph and exit with code 2;
 no traceback reaches the user for them.
+
+The commands import what they use inside their functions on purpose (start-up time: ``workbench
+--help`` or ``list`` must not import scikit-learn, Optuna or aeon); no such import hides a cycle
+(``tests/architecture/test_imports.py`` counts them as edges).
 """
 
 from __future__ import annotations
@@ -34,13 +38,14 @@ def _say(args, text: str) -> None:
 
 
 def cmd_validate(args) -> int:
-    from workbench.config import load_study
     from workbench.engine.connections import check_connections
     from workbench.engine.runner import stage_order
-    from workbench.stages import REGISTRY
+    from workbench.study import Study
 
-    config = load_study(args.study)
-    order = stage_order(config, REGISTRY, str(args.study))
+    study = Study.open(args.study)
+    config = study.config
+    # the stage graph: dependencies, cycles and the typed edges (engine/contracts.py)
+    order = stage_order(config, study.registry, str(args.study))
     check_connections(config, source=str(args.study))  # fail fast: Dask handshake, Optuna storage opened
     _say(args, f"{args.study}: valid study '{config.name}' with stages: {', '.join(order) or '(none)'}")
     if not getattr(args, "no_data", False):
@@ -58,7 +63,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_init(args) -> int:
-    from workbench.data.inspect import inspect_path
+    from workbench.data.survey import inspect_path
     from workbench.study_init import study_name, write_study
 
     classes = tuple(c.strip() for c in args.classes.split(",") if c.strip()) if args.classes else None
@@ -72,29 +77,23 @@ def cmd_init(args) -> int:
 
 def misleading_figure_warnings(config) -> list[dict]:
     """Warnings where a figure of this study would mislead (opens the data and makes the folds; fits nothing)."""
-    from workbench.data.sources import load_dataset
-    from workbench.data.splits import make_splits
-    from workbench.engine.runner import default_workdir
-    from workbench.engine.store import ResultStore
     from workbench.report.misleading import study_warnings
+    from workbench.study import Study
 
-    ds = load_dataset(config, store=ResultStore(default_workdir() / "cache"))
-    group = config.splits.group
-    splits = make_splits(config.splits, ds.y, seed=config.seed, task=ds.task,
-                         groups=ds.frame[group].to_numpy() if group in ds.frame else None)
+    study = Study(config)
+    ds, splits = study.dataset, study.splits
     nested = "nested_estimate" in config.stages and bool(ds.group) and ds.group in ds.frame
     return study_warnings(config, ds, splits, list(config.stages), nested_grouped=nested)
 
 
 def cmd_run(args) -> int:
-    from workbench.config import load_study
-    from workbench.engine.runner import run_study
+    from workbench.study import Study, load_study
 
     config = load_study(args.study)
     only = [s.strip() for s in args.stages.split(",") if s.strip()] if args.stages else None
     progress = _progress(args)
     try:
-        outcome = run_study(config, only=only, force=args.force, progress=progress)
+        outcome = Study(config).run(only=only, force=args.force, progress=progress)
     finally:
         progress.close()
     for rec in outcome.records:
@@ -109,8 +108,8 @@ def cmd_run(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from workbench.config import load_study
     from workbench.report.build import render_study_report
+    from workbench.study import load_study
 
     config = load_study(args.study)
     path = render_study_report(config, out_root=Path(args.out))
@@ -119,8 +118,8 @@ def cmd_report(args) -> int:
 
 
 def cmd_run_all(args) -> int:
-    from workbench.config import load_study
     from workbench.report.build import StudiesFailed, run_all
+    from workbench.study import load_study
 
     studies = list(args.studies) or sorted(Path(args.pipelines).glob("*.yaml"))
     if not studies:
@@ -155,22 +154,17 @@ def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str
     Returns None when the study has no decision stage; raises a UserError when it has one but no
     cached run.
     """
-    from workbench.data.sources import load_dataset
     from workbench.deploy.artefact import export_decision
-    from workbench.engine.runner import default_workdir, load_latest_manifest
-    from workbench.engine.store import ResultStore
     from workbench.errors import UserError
+    from workbench.study import Study
 
     if "decision" not in config.stages:
         return None
-    workdir = default_workdir()
-    manifest = load_latest_manifest(workdir, config.name)
-    key = next((s["key"] for s in (manifest or {}).get("stages", []) if s["name"] == "decision"), None)
-    store = ResultStore(workdir / "cache")
     try:
-        decision = store.get(key) if key else None
-    except KeyError:
-        decision = None
+        run = Study(config).reopen()
+    except UserError:
+        run = None
+    decision = run.results.get("decision") if run is not None else None
     if decision is None:
         raise UserError(
             f"no cached decision for study '{config.name}': run `workbench run {config.source_path}` first",
@@ -179,13 +173,13 @@ def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str
     if fmt == "onnx":
         from workbench.deploy.onnx_export import export_onnx
 
-        return export_onnx(out, decision, load_dataset(config, store=store), config=config)
-    return export_decision(out, decision, load_dataset(config, store=store), config=config, key_file=key_file)
+        return export_onnx(out, decision, run.dataset, config=config)
+    return export_decision(out, decision, run.dataset, config=config, key_file=key_file)
 
 
 def cmd_export(args) -> int:
-    from workbench.config import load_study
     from workbench.errors import ConfigError
+    from workbench.study import load_study
 
     config = load_study(args.study)
     fmt = getattr(args, "format", "wbm")
@@ -236,6 +230,21 @@ def cmd_list(args) -> int:
         print(textwrap.fill(keys or "(no parameters)", width=110, initial_indent="      params: ",
                             subsequent_indent="              "))
     print("`workbench list STAGE` explains each parameter of one stage.")
+    return 0
+
+
+def cmd_data_export(args) -> int:
+    from workbench.data.export import export_dataset, export_format
+    from workbench.study import Study
+
+    out = Path(args.out)
+    fmt = export_format(args.format, out)  # a bad format fails before the data is built
+    study = Study.open(args.study)
+    config, dataset = study.config, study.dataset  # the dataset through the study's cache
+    path = export_dataset(dataset, out, fmt=fmt, include_group=not args.no_group, relation=config.name)
+    group = f", group {dataset.group!r}" if dataset.group and not args.no_group else ""
+    _say(args, f"wrote {dataset.n_rows} rows ({len(dataset.features)} features{group}, label {dataset.target!r} "
+               f"last) of study '{config.name}' to {path} ({fmt})")
     return 0
 
 
@@ -351,7 +360,7 @@ def build_parser() -> argparse.ArgumentParser:
     ls.add_argument("--pipelines", default=str(PIPELINES))
     ls.set_defaults(func=cmd_list)
 
-    d = sub.add_parser("data", help="built-in data: simulate the single-wheel testbed")
+    d = sub.add_parser("data", help="built-in data: simulate the single-wheel testbed; export a study's table")
     dsub = d.add_subparsers(dest="data_command", metavar="ACTION")
     sim = dsub.add_parser("simulate", help="write simulated raw runs (one CSV per run)")
     sim.add_argument("--runs", type=int, default=10)
@@ -359,6 +368,14 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", default="data/generated/single_wheel")
     sim.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
     sim.set_defaults(func=cmd_data_simulate)
+    exp = dsub.add_parser("export", help="write a study's modelling table (rows after all filters) as ARFF, CSV or Parquet")
+    exp.add_argument("study", type=Path, help="study file, e.g. pipelines/single_wheel_slip.yaml")
+    exp.add_argument("--format", help="arff | csv | parquet (default: from the --out suffix)")
+    exp.add_argument("--out", required=True, help="file to write, e.g. single_wheel_slip.arff")
+    exp.add_argument("--no-group", action="store_true",
+                     help="leave out the run/group column (Weka's Experimenter would use it as an input)")
+    exp.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
+    exp.set_defaults(func=cmd_data_export)
 
     from workbench.deploy.commands import add_predict_parsers
 

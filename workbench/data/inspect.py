@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from workbench.config_errors import did_you_mean
 from workbench.data.arff import read_arff_text
 from workbench.errors import DataError
 
@@ -54,6 +55,10 @@ class StreamSummary:
     columns: tuple[str, ...]
     time: str
     rate_hz: float | None
+    topic: str | None = None
+    """A bag stream's topic (then ``pattern`` is empty and ``fields`` maps channels to field paths)."""
+    msgtype: str | None = None
+    fields: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -81,6 +86,8 @@ class DataSummary:
     streams: tuple[StreamSummary, ...] = ()
     runs_per_class: dict[str, int] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    other_classes: str = "error"
+    """``drop`` when ``--classes`` named a subset of a table's classes (``data.other_classes``)."""
 
 
 def read_sample(path: Path, nrows: int | None = SAMPLE_ROWS) -> tuple[pd.DataFrame, dict[str, tuple[str, ...]]]:
@@ -157,8 +164,6 @@ def inspect_table(path: Path, *, target: str | None = None, task: str | None = N
         texts = [c for c in names if columns[c] == "text"]
         target = candidates[0] if candidates else (texts[-1] if texts else names[-1])
     elif target not in columns:
-        from workbench.config import did_you_mean
-
         raise DataError(f"--target {target!r} is not a column" + did_you_mean(target, names)
                         + f" Columns: {', '.join(names)}", source=str(path))
     y = frame[target]
@@ -253,25 +258,3 @@ def inspect_runs(root: Path, *, classes: tuple[str, ...] | None = None) -> DataS
     return DataSummary(kind="raw_runs", path=root, target="label", task="classification", classes=order,
                        ordered=ordered, class_counts=counts, group="run", n_groups=sum(counts.values()),
                        streams=tuple(summaries), runs_per_class=counts, notes=tuple(notes))
-
-
-def inspect_path(path: str | Path, *, target: str | None = None, task: str | None = None,
-                 group: str | None = None, classes: tuple[str, ...] | None = None) -> DataSummary:
-    """Inspect a table file or a raw-runs folder (see :func:`inspect_table`, :func:`inspect_runs`)."""
-    p = Path(path).expanduser()
-    if not p.exists():
-        raise DataError("no such file or folder", source=str(p))
-    if p.is_dir():
-        return inspect_runs(p, classes=classes)
-    summary = inspect_table(p, target=target, task=task, group=group)
-    if classes and summary.task == "classification":
-        unknown = [c for c in classes if c not in (summary.classes or ())]
-        left = [c for c in (summary.classes or ()) if c not in classes]
-        if left:
-            raise DataError(f"--classes sets the class order of a table and must list every class; {left[0]!r} is "
-                            "missing (to leave classes out, remove their rows from the table)", source=str(p))
-        if unknown:
-            raise DataError(f"--classes: {unknown[0]!r} is not a class of column {summary.target!r}; classes: "
-                            f"{', '.join(summary.classes or ())}", source=str(p))
-        summary = DataSummary(**{**summary.__dict__, "classes": tuple(classes), "ordered": True})
-    return summary

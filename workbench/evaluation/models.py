@@ -9,10 +9,20 @@ estimator through ``set_params``. Defaults follow Weka where paper 001 used Weka
   error-based pruning (confidence 0.25), no subtree raising, binary splits only. The zoo key stays
   ``j48`` so study files keep working; reports say what it is (:data:`STAND_INS`).
 - ``svm`` (SMO-like): Weka's SMO default is a linear (degree-1 polynomial) kernel, C = 1, on
-  attributes normalised to [0, 1], pairwise multi-class: SVC(kernel="linear") after MinMaxScaler.
+  attributes normalised to [0, 1], pairwise multi-class: one liblinear hinge-loss SVM per pair
+  of classes (:class:`~workbench.estimators.pairwise_svm.PairwiseLinearSVC`) after MinMaxScaler.
+  It solves SMO's problem except for a small penalty on the bias (see that module), at a
+  fraction of libsvm's cost (``SVC(kernel="linear")``, whose kernel solver grows with rows
+  squared; it was this key's model before): same decisions on 99.9 % of rows under random
+  10-fold CV of the single-wheel table; on the study's grouped folds, which extrapolate to
+  unseen runs, the three solvers (this one, libsvm, Weka's SMO) part on up to 8 % of a fold's
+  rows and this one agrees with Weka's SMO at least as often as libsvm does.
 - ``mlp``: one hidden layer of (n_features + n_classes) / 2 sigmoid units on standardised inputs
   (Weka's 'a' default). Trained with Adam and early stopping rather than Weka's 500 epochs of
-  plain back-propagation, to keep 10x10 CV affordable.
+  plain back-propagation, to keep 10x10 CV affordable; mini-batches of 1,000 rows at learning
+  rate 0.05 (on the single-wheel table, 3 folds: 0.29 CPU s per fit against 1.02 s with
+  batches of 200 at 0.01, accuracy 79.28 % against 79.25 %); smaller tables train in one batch
+  (:class:`~workbench.estimators.batched_mlp.BatchedMLPClassifier`).
 - ``random_forest``: 100 trees (Weka 3.8's default), all features considered at sqrt(p).
 - ``zero_r_regressor`` / ``median_regressor``: the regression baselines, predicting the training
   fold's mean (Weka's ZeroR for a numeric class) or median (the MAE-optimal constant):
@@ -32,13 +42,14 @@ from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassif
 from sklearn.linear_model import LogisticRegression, Ridge
 from sklearn.naive_bayes import GaussianNB
 from sklearn.neighbors import KNeighborsClassifier, KNeighborsRegressor
-from sklearn.neural_network import MLPClassifier, MLPRegressor
+from sklearn.neural_network import MLPRegressor
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import MinMaxScaler, StandardScaler
 from sklearn.svm import SVC, SVR
 from sklearn.tree import DecisionTreeClassifier, DecisionTreeRegressor
 
-from workbench.config import did_you_mean
+from workbench.config_errors import did_you_mean
+from workbench.engine.fingerprint import hash_json
 from workbench.errors import ConfigError
 
 
@@ -56,6 +67,18 @@ def _one_r(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
     from workbench.estimators import OneRClassifier
 
     return OneRClassifier()
+
+
+def _pairwise_linear_svc(seed: int) -> BaseEstimator:
+    from workbench.estimators.pairwise_svm import PairwiseLinearSVC
+
+    return PairwiseLinearSVC(C=1.0, random_state=seed)
+
+
+def _batched_mlp() -> type:
+    from workbench.estimators.batched_mlp import BatchedMLPClassifier
+
+    return BatchedMLPClassifier
 
 
 def _gpr(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
@@ -97,14 +120,15 @@ ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
     ),
     "decision_tree": (lambda p, k, s: DecisionTreeClassifier(random_state=s), "classification"),
     "random_forest": (lambda p, k, s: RandomForestClassifier(n_estimators=100, random_state=s, n_jobs=1), "classification"),
-    "svm": (lambda p, k, s: _scaled(SVC(kernel="linear", C=1.0, random_state=s), MinMaxScaler()), "classification"),
+    "svm": (lambda p, k, s: _scaled(_pairwise_linear_svc(s), MinMaxScaler()), "classification"),
     "svm_rbf": (lambda p, k, s: _scaled(SVC(kernel="rbf", C=1.0, gamma="scale", random_state=s)), "classification"),
     "mlp": (
         lambda p, k, s: _scaled(
-            MLPClassifier(
+            _batched_mlp()(
                 hidden_layer_sizes=(max(1, (p + k) // 2),),
                 activation="logistic",
-                learning_rate_init=0.01,
+                learning_rate_init=0.05,
+                batch_size=1000,
                 early_stopping=True,
                 max_iter=300,
                 random_state=s,
@@ -208,6 +232,14 @@ class ModelSpec(BaseModel):
         if problem:
             raise ValueError(f"params of model {self.name!r}: {problem}")
         return self
+
+    @property
+    def identity(self) -> str:
+        """The model's identity: SHA-256 of its zoo name, params and row cap -- not its display label.
+
+        Seeds are keyed on it (:func:`model_identity`), so renaming a label changes no result.
+        """
+        return hash_json({"name": self.name, "params": self.params, "max_train_rows": self.max_train_rows})
 
     @classmethod
     def coerce(cls, value: Any) -> ModelSpec:
@@ -334,3 +366,8 @@ def build_model(spec: ModelSpec | str, *, n_features: int, n_classes: int = 0, s
     if classes and "class_order" not in params and "class_order" in target.get_params(deep=False):
         params["class_order"] = tuple(classes)
     return clone(_set_final(est, params))
+
+
+def model_identity(spec: ModelSpec) -> str:
+    """:attr:`ModelSpec.identity`: what a model's seeds are keyed on (not its display label)."""
+    return spec.identity

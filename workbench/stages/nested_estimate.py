@@ -49,6 +49,7 @@ from workbench.engine.stage import StageParams, StageSpec, stage
 from workbench.engine.store import ResultStore
 from workbench.errors import ConfigError
 from workbench.evaluation import fit_predict_holdout
+from workbench.evaluation.models import model_identity
 from workbench.stages import baselines as _baselines
 from workbench.stages import decision as _decision
 from workbench.stages import filter_selection as _filter
@@ -56,6 +57,7 @@ from workbench.stages import significance as _significance
 from workbench.stages import tuning as _tuning
 from workbench.stages import wrapper_selection as _wrapper
 from workbench.stages._nested_steps import NestedEstimateResult, OuterFoldResult, assemble, step_picks
+from workbench.stages.context import StageContext
 from workbench.stats import classification_scores, confusion_matrix, regression_scores
 
 #: The choosing chain, re-run inside every outer fold (the study's enabled ones, in graph order).
@@ -166,7 +168,7 @@ def run_outer_fold(job: _OuterJob) -> OuterFoldResult:
     metrics: dict[str, float] = {}
     confusion = None
     for pick in picks:
-        _, pred, _, _ = fit_predict_holdout(pick.spec, ds, fold.train, fold.test, seed=ctx.seed_for("nested", pick.label),
+        _, pred, _, _ = fit_predict_holdout(pick.spec, ds, fold.train, fold.test, seed=ctx.seed_for("nested", model_identity(pick.spec)),
                                             features=pick.features)
         outer = _score(ds, pred, fold.test)
         rows.append({"step": pick.step, "label": pick.label, "features": " + ".join(pick.features),
@@ -234,7 +236,7 @@ def _outer_groups(ctx, params: NestedEstimateParams) -> tuple[np.ndarray | None,
 
 
 @stage("nested_estimate", version=VERSION, params=NestedEstimateParams)
-def nested_estimate(ctx, params: NestedEstimateParams, *, decision: _decision.DecisionResult,
+def nested_estimate(ctx: StageContext, params: NestedEstimateParams, *, decision: _decision.DecisionResult,
                     wrapper_selection=None, tuning=None, baselines=None) -> NestedEstimateResult:
     """Re-run the choosing chain inside grouped outer folds; the procedure's honest score with its interval."""
     ds = ctx.dataset
