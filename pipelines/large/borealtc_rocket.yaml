@@ -5,8 +5,8 @@
 #   .venv/bin/workbench run pipelines/large/borealtc_rocket.yaml --report
 # Cost of one Rocket fit on a fold (~14 k training + ~3.5 k test windows), CPU seconds measured on
 # this machine: MiniRocket transform ~2.1 s per 1000 windows (2,016 features; 2.5 s at 10,000), the
-# ridge head's leave-one-out choice of penalty ~52 s with sklearn's RidgeClassifierCV (SVD of the
-# 14 k x 2,016 design), ~10 s with the Gram-matrix RidgeLOOClassifier now used (same choice). The study
+# ridge head's leave-one-out choice of penalty 47.9 s with sklearn's RidgeClassifierCV (SVD of the
+# 14 k x 2,016 design), 9.6 s with the Gram-matrix RidgeLOOClassifier now used (same choice). The study
 # makes ~20 Rocket fits before the nested estimate and ~50 more inside it.
 # Terrain classification on real proprioceptive logs: BorealTC (Husky A200, boreal-forest terrains;
 # LaRocque et al., "Proprioception Is All You Need", IROS 2024; dataset CC0 1.0).

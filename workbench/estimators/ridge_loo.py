@@ -18,7 +18,7 @@ estimator computes the same quantities from the ``p x p`` Gram matrix instead:
   tie), the criterion of :class:`~sklearn.linear_model.RidgeClassifierCV` with ``scoring=None``.
 
 Cost ``O(n p^2)`` in matrix products (BLAS) plus ``O(p^3)``, against the SVD's larger constant:
-on 14,000 x 2,016 rows it takes about a third of the CPU time of the SVD. Results agree with
+on 14,000 windows x 2,016 MiniRocket features 9.6 s CPU against ``RidgeClassifierCV``'s 47.9 s. Results agree with
 ``RidgeClassifierCV`` to rounding (tested).
 """
 

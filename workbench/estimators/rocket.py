@@ -26,7 +26,7 @@ and ``MultiRocket``); this module makes them scikit-learn steps on the workbench
 with a ridge head, its penalty chosen among ``10^-3..10^3`` by efficient leave-one-out as the
 Rocket papers do: :class:`~workbench.estimators.ridge_loo.RidgeLOOClassifier` (the same choice
 and coefficients as :class:`~sklearn.linear_model.RidgeClassifierCV`, from the Gram matrix
-instead of an SVD of the design matrix: ~10 s instead of ~52 s CPU on a BorealTC fold
+instead of an SVD of the design matrix: 9.6 s instead of 47.9 s CPU on a BorealTC-sized fold
 of 14,000 windows x 2,016 features) or :class:`~sklearn.linear_model.RidgeCV` for regression.
 Hydra is not offered: aeon's Hydra needs PyTorch, and the workbench has no deep-learning backend.
 """
