@@ -33,6 +33,18 @@ def did_you_mean(word: str, options) -> str:
     return f"; did you mean {found[0]!r}?" if found else ""
 
 
+def known_name(value: str, known, what: str) -> str:
+    """``value`` if it is one of ``known``, else a ``ValueError`` "unknown <what> 'x'; did you mean ...? Known: ...".
+
+    The one check behind every "unknown model/metric" field validator (pydantic turns the
+    ``ValueError`` into the study file's key-path message).
+    """
+    names = [str(k) for k in known]
+    if value not in names:
+        raise ValueError(f"unknown {what} {value!r}" + did_you_mean(value, names) + f" Known: {', '.join(names)}")
+    return value
+
+
 def _unwrap(annotation: Any) -> list[Any]:
     """The model classes an annotation can hold (through Optional, unions, Annotated, containers)."""
     origin = typing.get_origin(annotation)

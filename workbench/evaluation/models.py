@@ -48,7 +48,7 @@ from sklearn.preprocessing import MinMaxScaler, StandardScaler
 from sklearn.svm import SVC, SVR
 from sklearn.tree import DecisionTreeClassifier, DecisionTreeRegressor
 
-from workbench.config_errors import did_you_mean
+from workbench.config_errors import did_you_mean, known_name
 from workbench.engine.fingerprint import hash_json
 from workbench.errors import ConfigError
 
@@ -219,12 +219,7 @@ class ModelSpec(BaseModel):
     @field_validator("name")
     @classmethod
     def _known(cls, v: str) -> str:
-        if v not in ZOO:
-
-            raise ValueError(
-                f"unknown model {v!r}" + did_you_mean(v, list(ZOO)) + f" Known: {', '.join(ZOO)}"
-            )
-        return v
+        return known_name(v, ZOO, "model")
 
     @model_validator(mode="after")
     def _params_accepted(self) -> ModelSpec:

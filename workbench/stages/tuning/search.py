@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 from pydantic import Field, field_validator, model_validator
 
-from workbench.config_errors import did_you_mean
+from workbench.config_errors import known_name
 from workbench.engine.fingerprint import hash_json
 from workbench.errors import ConfigError
 from workbench.evaluation import (
@@ -52,10 +52,7 @@ class SearchFamily(_Strict):
     @field_validator("model")
     @classmethod
     def _zoo(cls, v: str) -> str:
-        if v not in ZOO:
-            raise ValueError(f"unknown model {v!r}" + did_you_mean(v, list(ZOO))
-                             + f" Known: {', '.join(ZOO)}")
-        return v
+        return known_name(v, ZOO, "model")
 
     @model_validator(mode="after")
     def _has_space(self) -> SearchFamily:

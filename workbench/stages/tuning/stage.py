@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from pydantic import Field, field_validator
 
-from workbench.config_errors import did_you_mean
+from workbench.config_errors import known_name
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import (
@@ -70,10 +70,7 @@ class TuningParams(StageParams):
     @field_validator("objective")
     @classmethod
     def _metric(cls, v: str) -> str:
-        if v not in HIGHER_IS_BETTER:
-            raise ValueError(f"unknown metric {v!r}" + did_you_mean(v, list(HIGHER_IS_BETTER))
-                             + f" Known: {', '.join(HIGHER_IS_BETTER)}")
-        return v
+        return known_name(v, HIGHER_IS_BETTER, "metric")
 
 
 @dataclass(frozen=True)
