@@ -15,6 +15,7 @@ import errno
 import os
 import sys
 import textwrap
+from dataclasses import replace
 from pathlib import Path
 
 from workbench.errors import WorkbenchError
@@ -129,8 +130,14 @@ def cmd_run_all(args) -> int:
         raise ConfigError(f"no study files given and none found in {args.pipelines}/")
     progress = _progress(args)
     failure = None
+    finished: dict[str, object] = {}  # study name -> its run just rendered (the model is exported from it)
+
+    def keep_decision(config, run) -> None:  # only what the export reads: not every result of every study
+        if "decision" in config.stages:
+            finished[config.name] = replace(run, results={"decision": run.results.get("decision")})
+
     try:
-        index = run_all(studies, Path(args.out), progress=progress, quiet=args.quiet)
+        index = run_all(studies, Path(args.out), progress=progress, quiet=args.quiet, after_report=keep_decision)
     except StudiesFailed as exc:
         failure, index = exc, None
     finally:
@@ -139,7 +146,7 @@ def cmd_run_all(args) -> int:
         config = load_study(study)
         if failure is not None and config.name in failure.failed:
             continue
-        path = export_study_model(config, Path(args.out) / config.name / "model.wbm")
+        path = export_study_model(config, Path(args.out) / config.name / "model.wbm", run=finished.get(config.name))
         if path is not None:
             _say(args, f"model of '{config.name}' written: {path}")
     if failure is not None:
@@ -148,9 +155,10 @@ def cmd_run_all(args) -> int:
     return 0
 
 
-def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str = "wbm") -> Path | None:
+def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str = "wbm", run=None) -> Path | None:
     """Write the study's chosen model (its cached decision result) as a verified .wbm artefact
     (``fmt="onnx"``: an ONNX graph checked against ONNX Runtime, :mod:`workbench.deploy.onnx_export`).
+    ``run``: the study's run already read back (``run-all``), else it is reopened from the store.
 
     Returns None when the study has no decision stage; raises a UserError when it has one but no
     cached run.
@@ -161,10 +169,11 @@ def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str
 
     if "decision" not in config.stages:
         return None
-    try:
-        run = Study(config).reopen()
-    except UserError:
-        run = None
+    if run is None:
+        try:
+            run = Study(config).reopen()
+        except UserError:
+            run = None
     decision = run.results.get("decision") if run is not None else None
     if decision is None:
         raise UserError(

@@ -180,6 +180,22 @@ class ReopenedStudy:
     def manifest_path(self) -> Path:
         return self.workdir / "runs" / self.config.name / "latest.json"
 
+    @classmethod
+    def from_outcome(cls, config: StudyConfig, outcome: RunOutcome, workdir: str | Path | None = None) -> ReopenedStudy:
+        """The run just finished, as :meth:`Study.reopen` would read it back, without reading the store again.
+
+        The results are the run's own (each loaded from, or just written to, the store under the
+        manifest's keys); the dataset is the run's without its raw windows (what the run stored
+        for a report, see :meth:`Study._describe`), the folds the ones the run used. ``run-all``
+        renders and exports from it instead of unpickling every result a second and third time.
+        """
+        ctx = outcome.context
+        if ctx is None:
+            raise ValueError("the run outcome carries no context (dataset and folds)")
+        return cls(config=config, manifest=outcome.manifest, results=dict(outcome.results),
+                   dataset=replace(ctx.dataset, windows=None), splits=ctx.splits,
+                   workdir=Path(workdir) if workdir is not None else default_workdir())
+
 
 def run_study(
     config: StudyConfig,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
+import re
 
 import pandas as pd
 import pytest
@@ -265,6 +266,36 @@ def test_run_all_runs_renders_and_indexes(tmp_path, monkeypatch, capsys):
     paths[1].write_text(json.dumps({"name": "one", **STUDY, "stages": {"first": {}}}))
     with pytest.raises(UserError, match="study name 'one' is used by both"):
         build.run_all(paths, tmp_path / "reports", tmp_path / "wb", registry=REGISTRY, quiet=True)
+
+
+def test_run_all_renders_from_the_finished_run_without_reading_the_store_again(tmp_path, monkeypatch):
+    ds = make_toy_dataset()
+    import workbench.study as study
+
+    monkeypatch.setattr(study, "load_dataset", lambda config, store=None: ds)
+    p = tmp_path / "one.yaml"
+    p.write_text(json.dumps({"name": "one", **STUDY, "stages": {"first": {}, "second": {}}}))
+    build.run_all([p], tmp_path / "reports", tmp_path / "wb", registry=REGISTRY, sections=SECTIONS, quiet=True)
+    # warm: every stage a cache hit; the report and the callback get the run itself (no reopen)
+    with monkeypatch.context() as m:
+        m.setattr(study.Study, "reopen", lambda self: pytest.fail("run_all reopened the study"))
+        seen = []
+        build.run_all([p], tmp_path / "reports", tmp_path / "wb", registry=REGISTRY, sections=SECTIONS, quiet=True,
+                      after_report=lambda config, run: seen.append((config.name, run)))
+    ((name, run),) = seen
+    assert name == "one" and set(run.results) == {"first", "second"}
+    assert run.dataset.windows is None and run.dataset.fingerprint == ds.fingerprint
+    assert all(s["cache_hit"] for s in run.manifest["stages"])
+    assert run.manifest_path == tmp_path / "wb" / "runs" / "one" / "latest.json"
+    # the same page as a re-render of that run read back from the store (only the generation time differs)
+    config = study.load_study(p, REGISTRY)
+    reopened = study.Study(config, REGISTRY, tmp_path / "wb").reopen()
+    assert reopened.results == run.results and reopened.splits.fingerprint == run.splits.fingerprint
+    build.build_study_report(config, tmp_path / "again", tmp_path / "wb", sections=SECTIONS)
+    warm = (tmp_path / "reports" / "one" / "index.html").read_text()
+    again = (tmp_path / "again" / "one" / "index.html").read_text()
+    strip = lambda t: re.sub(r"report generated \S+", "", t)  # noqa: E731
+    assert strip(warm) == strip(again)
 
 
 # --------------------------------------------------------------------------- the overview section

@@ -37,7 +37,7 @@ from workbench.report.summary import (
     index_verdict,
     summary_section,
 )
-from workbench.study import Study, load_study, run_study
+from workbench.study import ReopenedStudy, Study, load_study, run_study
 
 log = logging.getLogger(__name__)
 
@@ -210,19 +210,21 @@ def build_study_report(
     sections: Mapping[str, SectionFn] | None = None,
     strict: bool = False,
     update_index: bool = True,
+    run: ReopenedStudy | None = None,
 ) -> StudyReport:
     """Render ``out_root/<study>/index.html`` from the cached run; see :func:`render_study_report`.
 
     The page is rendered from the reopened study (:meth:`workbench.study.Study.reopen`): the
     manifest, the stage results, and the dataset and folds the run stored — the data source is
-    not read and no fold is remade.
+    not read and no fold is remade. ``run`` hands in a run already read back (``run-all`` passes
+    the one it just finished, :meth:`workbench.study.ReopenedStudy.from_outcome`).
     """
     from workbench.engine.runner import default_workdir
 
     out_root = Path(out_root)
     folder = study_folder(out_root, config.name)  # before any work: refuse a bad name early
     workdir = Path(workdir) if workdir is not None else default_workdir()
-    run = _load_run(config, workdir)
+    run = run if run is not None else _load_run(config, workdir)
     manifest = run.manifest
     rc = ReportContext(config=config, dataset=run.dataset, splits=run.splits, manifest=manifest, results=run.results)
     page_sections, by_stage = build_sections(manifest, rc, sections=sections, strict=strict)
@@ -366,8 +368,13 @@ def run_all(
     *,
     registry: Mapping[str, Any] | None = None,
     sections: Mapping[str, SectionFn] | None = None,
+    after_report: Callable[[Any, ReopenedStudy], None] | None = None,
 ) -> Path:
     """Run every study (cached stages reused), render its report, then the index; return the index path.
+
+    Each study's report is rendered from the run just finished (its results are not read back
+    from the store again); ``after_report(config, run)`` is then called with that run (the CLI
+    writes the study's model file from it).
 
     A study whose *data* cannot be used (e.g. the real-data folder is absent on this machine)
     does not stop the others: its error is printed, the remaining studies run, the index lists
@@ -394,8 +401,11 @@ def run_all(
             failed.append((config.name, str(exc)))
             print(f"error: {exc} (study '{config.name}' skipped)", file=sys.stderr)
             continue
-        report = build_study_report(config, out_root, workdir, sections=sections, update_index=False)
+        run = ReopenedStudy.from_outcome(config, outcome, workdir)
+        report = build_study_report(config, out_root, workdir, sections=sections, update_index=False, run=run)
         entries.append(report.entry)
+        if after_report is not None:
+            after_report(config, run)
         if not quiet:
             hits = sum(r.cache_hit for r in outcome.records)
             print(f"{config.name}: {len(outcome.records)} stages ({hits} cached) in "
