@@ -59,12 +59,28 @@ def _module_path(name: str, root: Path) -> Path | None:
 
 
 def _imported_names(path: Path, module: str) -> set[str]:
-    """Every module name ``path`` imports (at any depth, functions included), made absolute."""
+    """Every module name ``path`` imports (at any depth, functions included), made absolute.
+
+    Parsed once per file version in a process (:func:`_parsed_imports`, keyed by path, size and
+    modification time): the stages of a study share most of their closure, and a ``run-all`` of
+    several studies walks the same files again for every stage.
+    """
+    try:
+        st = path.stat()
+        stamp = (st.st_size, st.st_mtime_ns)
+    except OSError:
+        stamp = None
+    return set(_parsed_imports(path, module, stamp))
+
+
+@lru_cache(maxsize=4096)
+def _parsed_imports(path: Path, module: str, stamp: tuple[int, int] | None) -> frozenset[str]:
+    """The body of :func:`_imported_names` (``stamp`` is part of the cache key only)."""
     tree = ast.parse(path.read_bytes(), filename=str(path))
     is_package = path.name == "__init__.py"
     package = module if is_package else module.rpartition(".")[0]
     names: set[str] = set()
-    for node in ast.walk(tree):
+    for node in _statements(tree):
         if isinstance(node, ast.Import):
             names.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -77,7 +93,21 @@ def _imported_names(path: Path, module: str) -> set[str]:
             names.add(base)
             # ``from pkg import sub`` may import a submodule rather than a name.
             names.update(f"{base}.{alias.name}" for alias in node.names)
-    return names
+    return frozenset(names)
+
+
+def _statements(tree: ast.AST):
+    """Every statement of ``tree`` at any depth (the nodes ``ast.walk`` yields, less expressions).
+
+    An import is a statement, and a statement is nested only in statements, exception handlers
+    and match cases, never in an expression (a lambda holds none): expressions, most of a tree's
+    nodes, are not descended into.
+    """
+    todo = [tree]
+    while todo:
+        node = todo.pop()
+        yield node
+        todo.extend(child for child in ast.iter_child_nodes(node) if not isinstance(child, ast.expr))
 
 
 def code_closure(module: str, source: Path | None = None, root: Path = _PACKAGE_ROOT) -> list[Path]:
