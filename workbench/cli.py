@@ -146,7 +146,8 @@ def cmd_run_all(args) -> int:
         config = load_study(study)
         if failure is not None and config.name in failure.failed:
             continue
-        path = export_study_model(config, Path(args.out) / config.name / "model.wbm", run=finished.get(config.name))
+        path = export_study_model(config, Path(args.out) / config.name / "model.wbm", run=finished.get(config.name),
+                                  reuse=True)
         if path is not None:
             _say(args, f"model of '{config.name}' written: {path}")
     if failure is not None:
@@ -155,10 +156,13 @@ def cmd_run_all(args) -> int:
     return 0
 
 
-def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str = "wbm", run=None) -> Path | None:
+def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str = "wbm", run=None,
+                       reuse: bool = False) -> Path | None:
     """Write the study's chosen model (its cached decision result) as a verified .wbm artefact
     (``fmt="onnx"``: an ONNX graph checked against ONNX Runtime, :mod:`workbench.deploy.onnx_export`).
-    ``run``: the study's run already read back (``run-all``), else it is reopened from the store.
+    ``run``: the study's run already read back (``run-all``), else it is reopened from the store;
+    ``reuse``: keep an existing .wbm written from the same decision, data, key and code
+    (:mod:`workbench.deploy.up_to_date`).
 
     Returns None when the study has no decision stage; raises a UserError when it has one but no
     cached run.
@@ -184,7 +188,17 @@ def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str
         from workbench.deploy.onnx_export import export_onnx
 
         return export_onnx(out, decision, run.dataset, config=config)
-    return export_decision(out, decision, run.dataset, config=config, key_file=key_file)
+    if not reuse:
+        return export_decision(out, decision, run.dataset, config=config, key_file=key_file)
+    from workbench.deploy import up_to_date
+    from workbench.deploy.seal import resolve_key
+
+    stamp = up_to_date.model_stamp(config, run.manifest, resolve_key(key_file))
+    if up_to_date.is_current(out, stamp):
+        return out
+    path = export_decision(out, decision, run.dataset, config=config, key_file=key_file)
+    up_to_date.record(path, stamp)
+    return path
 
 
 def cmd_export(args) -> int:
