@@ -234,6 +234,8 @@ def render_figure(block: Figure, fig_id: str, filename: str) -> str:
     """One :class:`Figure` as a plotly div (plotly.js loaded once by the page, not inlined)."""
     import plotly.io as pio
 
+    from workbench.report.figure_json import figure_dict
+
     fig = block.figure
     height = None
     try:
@@ -247,14 +249,14 @@ def render_figure(block: Figure, fig_id: str, filename: str) -> str:
         fig = fig.update_layout(height=height) if hasattr(fig, "update_layout") else fig
     fig = legend_outside(fig)
     div = pio.to_html(
-        fig,
+        figure_dict(fig),
         full_html=False,
         include_plotlyjs=False,
         div_id=fig_id,
         config=PLOTLY_CONFIG,
         default_width="100%",
         default_height=f"{int(height)}px" if height else "460px",
-        validate=True,
+        validate=False,  # a graph_objects figure was validated as it was built; a plain dict is checked below
     )
     buttons = "".join(
         f'<button type="button" class="wb-img" data-figure="{esc(fig_id)}" data-format="{fmt}" '
