@@ -12,6 +12,7 @@ PYTEST_ARGS ?=
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q -e '.[dev]'
+	$(PY) -m compileall -q workbench
 	touch $(STAMP)
 
 setup: $(STAMP)
@@ -34,6 +35,7 @@ weka:
 	  else echo "not root or no apt-get: live Weka parity tests will skip (fixture tests still run)"; fi; }
 
 report: setup
+	@$(PY) -m compileall -q workbench  # bytecode cached even where PYTHONDONTWRITEBYTECODE is set (start-up time)
 	$(PY) -m workbench run-all $(STUDIES) --out reports
 
 test: setup browser weka

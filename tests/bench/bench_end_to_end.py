@@ -138,6 +138,9 @@ def main(argv: list[str] | None = None) -> dict:
     env = {**os.environ, "WORKBENCH_HOME": str(home), "PYTHONPATH": str(ROOT), "CI": "1"}
     rel = [str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p) for p in studies]
     phases: dict[str, dict] = {}
+    # The package's bytecode, as any second run has it: with PYTHONDONTWRITEBYTECODE set (some
+    # shells, CI) every process would otherwise compile the workbench's ~170 modules again.
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "workbench")], check=False)
     try:
         if not args.skip_cold:
             if home.exists() and args.home is not None:
