@@ -21,7 +21,7 @@ from workbench.config import StudyConfig
 from workbench.data.dataset import Dataset
 from workbench.data.sources import load_dataset
 from workbench.data.splits import Splits, study_splits
-from workbench.engine.fingerprint import hash_json
+from workbench.engine.fingerprint import code_fingerprint, hash_json, library_versions
 from workbench.engine.progress import Progress
 from workbench.engine.runner import RunOutcome, default_workdir, load_latest_manifest, plan_stages, run_stages
 from workbench.engine.stage import StageSpec
@@ -88,10 +88,33 @@ class Study:
 
     @property
     def splits(self) -> Splits:
-        """The study's shared folds (made once from the split config and the seed)."""
+        """The study's shared folds (made once from the split config and the seed).
+
+        Read back from the store when a run already made them from the same dataset, split
+        config, seed, split code and library versions (:meth:`_splits_made_key`); else made.
+        """
         if self._splits is None:
-            self._splits = study_splits(self.config.splits, self.dataset, seed=self.config.seed)
+            made = self._stored_splits()
+            self._splits = made if made is not None else study_splits(self.config.splits, self.dataset,
+                                                                      seed=self.config.seed)
         return self._splits
+
+    def _splits_made_key(self) -> str:
+        """Store key of the pointer to the folds made from this study's dataset, split config and seed."""
+        versions = {k: v for k, v in library_versions().items() if k != "workbench_source"}
+        return hash_json({"made": "splits", "data": self.dataset.fingerprint, "splits": self.config.splits,
+                          "seed": self.config.seed, "code": code_fingerprint("workbench.data.splits"),
+                          "libraries": versions})
+
+    def _stored_splits(self) -> Splits | None:
+        """The folds a run stored for this dataset and split config (see :meth:`_describe`), or None."""
+        store = self.store
+        try:
+            split_key = store.get(self._splits_made_key())
+            splits = store.get(split_key)
+        except (KeyError, TypeError):
+            return None
+        return splits if isinstance(splits, Splits) else None
 
     def run(self, *, only: list[str] | None = None, force: bool = False,
             progress: Progress | None = None) -> RunOutcome:
@@ -115,6 +138,9 @@ class Study:
             store.put(data_key, replace(dataset, windows=None), {"stage": "dataset", "study": self.config.name})
         if not store.has(split_key):
             store.put(split_key, splits, {"stage": "splits", "study": self.config.name})
+        made_key = self._splits_made_key()
+        if not store.has(made_key):  # the next run reads these folds back instead of making them again
+            store.put(made_key, split_key, {"stage": "splits-made", "study": self.config.name})
         return {
             "data": {
                 "fingerprint": dataset.fingerprint,

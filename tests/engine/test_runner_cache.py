@@ -49,6 +49,26 @@ def test_second_run_hits_cache_for_every_stage(tmp_path):
     assert b.results["second"]["value"] == pytest.approx(2 * ds.frame["f1"].sum())
 
 
+def test_second_run_reads_the_folds_back_instead_of_making_them(tmp_path, monkeypatch):
+    import workbench.study as study
+
+    ds = make_toy_dataset()
+    cfg = toy_config()
+    a = run_study(cfg, registry=REGISTRY, workdir=tmp_path, dataset=ds)
+    made = []
+    real = study.study_splits
+    monkeypatch.setattr(study, "study_splits", lambda *a, **k: made.append(1) or real(*a, **k))
+    b = run_study(cfg, registry=REGISTRY, workdir=tmp_path, dataset=ds)
+    assert made == [] and b.context.splits.fingerprint == a.context.splits.fingerprint
+    assert [r.cache_hit for r in b.records] == [True, True]
+    # another split config or seed: the folds are made (and the stages run) again
+    c = run_study(toy_config(seed=4), registry=REGISTRY, workdir=tmp_path, dataset=ds)
+    assert made == [1] and c.context.splits.fingerprint != a.context.splits.fingerprint
+    cfg5 = toy_config(splits={"protocol": "repeated_kfold", "n_splits": 4, "n_repeats": 1})
+    d = run_study(cfg5, registry=REGISTRY, workdir=tmp_path, dataset=ds)
+    assert made == [1, 1] and len(d.context.splits.folds) == 4
+
+
 def test_changing_stage2_params_reruns_only_stage2(tmp_path):
     ds = make_toy_dataset()
     run_study(toy_config(), registry=REGISTRY, workdir=tmp_path, dataset=ds)
@@ -181,8 +201,9 @@ def test_sigkill_during_stage_write_leaves_no_corrupt_entry(tmp_path):
     # The partial file is only in the staging area; no entry under its key.
     store = ResultStore(workdir / "cache")
     entries = [p for p in (workdir / "cache").glob("??/*") if p.is_dir()]
-    # only stage 'first' completed (beside the dataset and folds the run stores for its report)
-    assert sorted(store.meta(p.name)["stage"] for p in entries) == ["dataset", "first", "splits"]
+    # only stage 'first' completed (beside the dataset and folds the run stores for its report, and
+    # the pointer by which the next run finds those folds)
+    assert sorted(store.meta(p.name)["stage"] for p in entries) == ["dataset", "first", "splits", "splits-made"]
     assert list((workdir / "cache" / "tmp").rglob("result.joblib"))  # the half-written file is in staging
     out = run_study(toy_config(), registry=REGISTRY, workdir=workdir, dataset=make_toy_dataset())
     assert {r.name: r.cache_hit for r in out.records} == {"first": True, "second": False}
