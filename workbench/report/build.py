@@ -26,6 +26,7 @@ from typing import Any
 from workbench.errors import DataError, UserError
 from workbench.report import html as page
 from workbench.report.adapt import adapt_sections
+from workbench.report.background import BackgroundRenderer
 from workbench.report.fitted_model import fitted_model_section
 from workbench.report.model import ReportContext, Section, Text
 from workbench.report.sections import find_section
@@ -369,12 +370,15 @@ def run_all(
     registry: Mapping[str, Any] | None = None,
     sections: Mapping[str, SectionFn] | None = None,
     after_report: Callable[[Any, ReopenedStudy], None] | None = None,
+    background: bool | None = None,
 ) -> Path:
     """Run every study (cached stages reused), render its report, then the index; return the index path.
 
     Each study's report is rendered from the run just finished (its results are not read back
     from the store again); ``after_report(config, run)`` is then called with that run (the CLI
-    writes the study's model file from it).
+    writes the study's model file from it). Each page is rendered in a forked child while the next
+    study runs (:mod:`workbench.report.background`; ``background=False``, or the environment
+    variable ``WORKBENCH_RENDER_IN_CHILD=0``, renders in this process).
 
     A study whose *data* cannot be used (e.g. the real-data folder is absent on this machine)
     does not stop the others: its error is printed, the remaining studies run, the index lists
@@ -386,6 +390,7 @@ def run_all(
     entries: list[IndexEntry] = []
     seen: dict[str, str] = {}
     failed: list[tuple[str, str]] = []
+    renderer = BackgroundRenderer(background)
     for study_path in study_paths:
         config = load_study(study_path, registry)
         if config.name in seen:
@@ -402,14 +407,23 @@ def run_all(
             print(f"error: {exc} (study '{config.name}' skipped)", file=sys.stderr)
             continue
         run = ReopenedStudy.from_outcome(config, outcome, workdir)
-        report = build_study_report(config, out_root, workdir, sections=sections, update_index=False, run=run)
-        entries.append(report.entry)
+        hits = sum(r.cache_hit for r in outcome.records)
+        line = f"{config.name}: {len(outcome.records)} stages ({hits} cached) in {outcome.manifest['total_seconds']:.1f} s"
+
+        def render(config=config, run=run) -> tuple[IndexEntry, Path]:
+            report = build_study_report(config, out_root, workdir, sections=sections, update_index=False, run=run)
+            return report.entry, report.path
+
+        def rendered(value: tuple[IndexEntry, Path], line=line) -> None:
+            entries.append(value[0])
+            if not quiet:
+                print(f"{line} -> {value[1]}")
+
+        # the page is rendered in a child while the next study is read back (two cores)
+        renderer.submit(render, rendered)
         if after_report is not None:
             after_report(config, run)
-        if not quiet:
-            hits = sum(r.cache_hit for r in outcome.records)
-            print(f"{config.name}: {len(outcome.records)} stages ({hits} cached) in "
-                  f"{outcome.manifest['total_seconds']:.1f} s -> {report.path}")
+    renderer.wait()
     index = render_index(entries, out_root)
     if not quiet:
         print(f"index written: {index}")
