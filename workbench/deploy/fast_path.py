@@ -87,6 +87,8 @@ def _tree_parts(est: Any) -> tuple[str, list[_Tree]] | None:
         ExtraTreeRegressor,
     )
 
+    from workbench.estimators.onedal_forest import OneDALRandomForestClassifier, OneDALRandomForestRegressor
+
     def classifier_tree(t):
         n_classes = int(np.atleast_1d(t.n_classes_)[0])
         if t.n_outputs_ != 1:
@@ -107,10 +109,10 @@ def _tree_parts(est: Any) -> tuple[str, list[_Tree]] | None:
     if type(est) in (DecisionTreeRegressor, ExtraTreeRegressor):
         tree = regressor_tree(est)
         return ("tree_regressor", [tree]) if tree else None
-    if type(est) in (RandomForestClassifier, ExtraTreesClassifier) and est.n_outputs_ == 1:
+    if type(est) in (RandomForestClassifier, OneDALRandomForestClassifier, ExtraTreesClassifier) and est.n_outputs_ == 1:
         trees = [classifier_tree(t) for t in est.estimators_]
         return ("forest_classifier", trees) if all(trees) else None
-    if type(est) in (RandomForestRegressor, ExtraTreesRegressor) and est.n_outputs_ == 1:
+    if type(est) in (RandomForestRegressor, OneDALRandomForestRegressor, ExtraTreesRegressor) and est.n_outputs_ == 1:
         trees = [regressor_tree(t) for t in est.estimators_]
         return ("forest_regressor", trees) if all(trees) else None
     return None

@@ -64,6 +64,7 @@ from workbench.deploy.onnx_pairwise_svm import register as register_zoo_converte
 from workbench.errors import UserError, WorkbenchError
 from workbench.estimators.batched_mlp import BatchedMLPClassifier
 from workbench.estimators.introspection import final_step
+from workbench.estimators.onedal_forest import OneDALRandomForestClassifier, OneDALRandomForestRegressor
 from workbench.estimators.pairwise_svm import PairwiseLinearSVC
 from workbench.evaluation.models import model_label
 
@@ -81,7 +82,7 @@ _TREES = (DecisionTreeClassifier, DecisionTreeRegressor, RandomForestClassifier,
 
 register_zoo_converters()  # the zoo's svm and mlp classes (workbench.deploy.onnx_pairwise_svm)
 #: The workbench's own estimators that convert anyway (a registered skl2onnx converter).
-_CONVERTIBLE_OWN = (PairwiseLinearSVC, BatchedMLPClassifier)
+_CONVERTIBLE_OWN = (PairwiseLinearSVC, BatchedMLPClassifier, OneDALRandomForestClassifier, OneDALRandomForestRegressor)
 
 
 class OnnxParityError(WorkbenchError):

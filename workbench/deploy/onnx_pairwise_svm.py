@@ -14,10 +14,16 @@ import numpy as np
 from skl2onnx import update_registered_converter
 from skl2onnx.common.data_types import guess_proto_type
 from skl2onnx.operator_converters.multilayer_perceptron import convert_sklearn_mlp_classifier
+from skl2onnx.operator_converters.random_forest import (
+    convert_sklearn_random_forest_classifier,
+    convert_sklearn_random_forest_regressor_converter,
+)
 from skl2onnx.proto import onnx_proto
 from skl2onnx.shape_calculators.linear_classifier import calculate_linear_classifier_output_shapes
+from skl2onnx.shape_calculators.linear_regressor import calculate_linear_regressor_output_shapes
 
 from workbench.estimators.batched_mlp import BatchedMLPClassifier
+from workbench.estimators.onedal_forest import OneDALRandomForestClassifier, OneDALRandomForestRegressor
 from workbench.estimators.pairwise_svm import PairwiseLinearSVC
 
 ALIAS = "WorkbenchPairwiseLinearSVC"
@@ -65,13 +71,24 @@ def convert_pairwise_linear_svc(scope, operator, container) -> None:
 
 
 def register() -> None:
-    """Make :func:`skl2onnx.convert_sklearn` convert :class:`PairwiseLinearSVC` and the zoo's ``mlp``
+    """Make :func:`skl2onnx.convert_sklearn` convert :class:`PairwiseLinearSVC`, the zoo's forests and its ``mlp``
     (:class:`~workbench.estimators.batched_mlp.BatchedMLPClassifier`, an ``MLPClassifier``: its converter applies
     as it is). Idempotent."""
     update_registered_converter(BatchedMLPClassifier, "WorkbenchBatchedMLPClassifier",
                                 calculate_linear_classifier_output_shapes, convert_sklearn_mlp_classifier,
                                 options={"zipmap": [False, True, "columns"], "nocl": [False, True],
                                          "output_class_labels": [False, True]})
+    # The zoo's forests are scikit-learn forests once fitted (workbench.estimators.onedal_forest):
+    # skl2onnx's own forest converters apply to them unchanged.
+    update_registered_converter(OneDALRandomForestClassifier, "WorkbenchOneDALRandomForestClassifier",
+                                calculate_linear_classifier_output_shapes, convert_sklearn_random_forest_classifier,
+                                options={"zipmap": [True, False, "columns"], "raw_scores": [True, False],
+                                         "nocl": [True, False], "output_class_labels": [False, True],
+                                         "decision_path": [True, False], "decision_leaf": [True, False]})
+    update_registered_converter(OneDALRandomForestRegressor, "WorkbenchOneDALRandomForestRegressor",
+                                calculate_linear_regressor_output_shapes,
+                                convert_sklearn_random_forest_regressor_converter,
+                                options={"decision_path": [True, False], "decision_leaf": [True, False]})
     update_registered_converter(PairwiseLinearSVC, ALIAS, calculate_linear_classifier_output_shapes,
                                 convert_pairwise_linear_svc, options={"zipmap": [True, False, "columns"],
                                                                       "nocl": [True, False]})

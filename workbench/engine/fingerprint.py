@@ -17,7 +17,8 @@ import pandas as pd
 from pydantic import BaseModel
 
 #: Libraries whose version changes what a stage computes; part of every cache key.
-TRACKED_LIBRARIES = ("workbench", "numpy", "scipy", "pandas", "scikit-learn", "optuna", "statsmodels")
+TRACKED_LIBRARIES = ("workbench", "numpy", "scipy", "pandas", "scikit-learn", "scikit-learn-intelex", "optuna",
+                     "statsmodels")
 
 
 #: Parts of the package that cannot change a computed result (rendering, CLI, deployment).

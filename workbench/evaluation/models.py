@@ -23,7 +23,10 @@ estimator through ``set_params``. Defaults follow Weka where paper 001 used Weka
   rate 0.05 (on the single-wheel table, 3 folds: 0.29 CPU s per fit against 1.02 s with
   batches of 200 at 0.01, accuracy 79.28 % against 79.25 %); smaller tables train in one batch
   (:class:`~workbench.estimators.batched_mlp.BatchedMLPClassifier`).
-- ``random_forest``: 100 trees (Weka 3.8's default), all features considered at sqrt(p).
+- ``random_forest``: 100 trees (Weka 3.8's default), sqrt(p) candidate features per split, grown by
+  oneDAL on 256 quantile bins per feature and held as a scikit-learn forest
+  (:class:`~workbench.estimators.onedal_forest.OneDALRandomForestClassifier`; ~3x less CPU per fit
+  than scikit-learn's exact splitter). ``random_forest_regressor`` likewise.
 - ``zero_r_regressor`` / ``median_regressor``: the regression baselines, predicting the training
   fold's mean (Weka's ZeroR for a numeric class) or median (the MAE-optimal constant):
   ``sklearn.dummy.DummyRegressor``.
@@ -38,7 +41,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 from sklearn.base import BaseEstimator, clone
 from sklearn.dummy import DummyRegressor
-from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassifier, RandomForestRegressor
+from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.linear_model import LogisticRegression, Ridge
 from sklearn.naive_bayes import GaussianNB
 from sklearn.neighbors import KNeighborsClassifier, KNeighborsRegressor
@@ -50,6 +53,7 @@ from sklearn.tree import DecisionTreeClassifier, DecisionTreeRegressor
 
 from workbench.config_errors import did_you_mean, known_name
 from workbench.engine.fingerprint import hash_json
+from workbench.estimators.onedal_forest import OneDALRandomForestClassifier, OneDALRandomForestRegressor
 from workbench.errors import ConfigError
 
 
@@ -119,7 +123,8 @@ ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
         "classification",
     ),
     "decision_tree": (lambda p, k, s: DecisionTreeClassifier(random_state=s), "classification"),
-    "random_forest": (lambda p, k, s: RandomForestClassifier(n_estimators=100, random_state=s, n_jobs=1), "classification"),
+    "random_forest": (lambda p, k, s: OneDALRandomForestClassifier(n_estimators=100, random_state=s, n_jobs=1),
+                      "classification"),
     "svm": (lambda p, k, s: _scaled(_pairwise_linear_svc(s), MinMaxScaler()), "classification"),
     "svm_rbf": (lambda p, k, s: _scaled(SVC(kernel="rbf", C=1.0, gamma="scale", random_state=s)), "classification"),
     "mlp": (
@@ -148,7 +153,7 @@ ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
     "krr": (_krr, "regression"),
     "ridge": (lambda p, k, s: _scaled(Ridge(alpha=1.0)), "regression"),
     "random_forest_regressor": (
-        lambda p, k, s: RandomForestRegressor(n_estimators=100, random_state=s, n_jobs=1),
+        lambda p, k, s: OneDALRandomForestRegressor(n_estimators=100, random_state=s, n_jobs=1),
         "regression",
     ),
     "tree_regressor": (lambda p, k, s: DecisionTreeRegressor(min_samples_leaf=5, random_state=s), "regression"),
