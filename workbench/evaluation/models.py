@@ -53,8 +53,8 @@ from sklearn.tree import DecisionTreeClassifier, DecisionTreeRegressor
 
 from workbench.config_errors import did_you_mean, known_name
 from workbench.engine.fingerprint import hash_json
-from workbench.estimators.onedal_forest import OneDALRandomForestClassifier, OneDALRandomForestRegressor
 from workbench.errors import ConfigError
+from workbench.estimators.onedal_forest import OneDALRandomForestClassifier, OneDALRandomForestRegressor
 
 
 def _scaled(est: BaseEstimator, scaler: BaseEstimator | None = None) -> Pipeline:
