@@ -73,7 +73,7 @@ def report(tmp_path):
            "stages": {"first": {"column": XSS}, "second": {}}}
     cfg = parse_study(raw, "hostile.yaml", REGISTRY)
     run_study(cfg, registry=REGISTRY, workdir=tmp_path / "wb", dataset=ds)
-    return render_study_report(cfg, tmp_path / "reports", tmp_path / "wb", dataset=ds,
+    return render_study_report(cfg, tmp_path / "reports", tmp_path / "wb",
                                sections={"first": first_section, "second": second_section}, strict=True)
 
 
