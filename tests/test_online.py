@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from tests.deploy.helpers import FEATURES, RECIPE, export, raw_run
-from workbench.data.features import FeatureConfig, build_feature_table
+from workbench.data.features import build_feature_table
+from workbench.data.recipe import FeatureRecipe
 from workbench.deploy import load_model
 from workbench.deploy.online import OnlineSlipEstimator, _WindowVariance
 from workbench.errors import DataError
@@ -19,7 +20,7 @@ def test_online_equals_batch_on_a_simulated_run(tmp_path, name):
     run = simulate_runs(1, seed=2024)[0]
     est = OnlineSlipEstimator(model)
     estimates = est.update_many(run[list(est.columns)].to_numpy())
-    batch_features = build_feature_table(run, FeatureConfig(n_window=30)).rename(columns=RECIPE["names"])
+    batch_features = build_feature_table(run, FeatureRecipe(variance_window=30)).rename(columns=RECIPE["names"])
     online = np.array([e.features for e in estimates])
     assert online.shape == (len(batch_features), len(FEATURES))
     np.testing.assert_allclose(online, batch_features[list(FEATURES)].to_numpy(), rtol=0, atol=1e-9)
@@ -35,7 +36,7 @@ def test_other_window_and_signals(tmp_path):
     from sklearn.tree import DecisionTreeClassifier
 
     runs = simulate_runs(2, seed=5)
-    cfg = FeatureConfig(n_window=17, abs_torque=False, variance_signals=("gyro_x", "accel_z"))
+    cfg = FeatureRecipe(variance_window=17, features=("var_gyro_x", "var_accel_z"))
     table = build_feature_table(runs, cfg)
     feats = ["accel_z_var", "gyro_x_var"]  # the model's order differs from the recipe's
     y = np.digitize(table["slip"], (30, 60)).astype(str)

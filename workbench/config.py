@@ -26,6 +26,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from workbench.config_bags import BagStream, LabelTopic
 from workbench.config_errors import _closest, _describe_input, did_you_mean, format_validation_error  # noqa: F401 - re-exported
 from workbench.config_values import Seed, check_dask_address, check_n_jobs, check_optuna_url
+from workbench.data.labels import LabelSpec
+from workbench.data.recipe import FeatureRecipe
 from workbench.errors import ConfigError
 from workbench.study_yaml import read_study_yaml
 
@@ -39,33 +41,6 @@ class Strict(BaseModel):
 
 
 # --------------------------------------------------------------------------- data sources
-
-
-class FeatureRecipe(Strict):
-    """How raw single-wheel streams become the modelling table (paper 000 eqs. 23-26)."""
-
-    variance_window: int = Field(30, ge=2, le=10_000, description="N_w, samples in the sliding variance")
-    features: tuple[str, ...] = ("torque_abs", "var_accel_x", "var_gyro_y", "var_accel_z")
-
-
-class LabelConfig(Strict):
-    """Slip classes: edges in percent; ``low < 30 <= moderate < 60 <= high`` by default."""
-
-    edges: tuple[float, ...] = (30.0, 60.0)
-    names: tuple[str, ...] = ("low", "moderate", "high")
-    embedding: bool = False
-    """Add a fourth class ``embedded`` derived from the raw streams (stall detection)."""
-
-    @model_validator(mode="after")
-    def _names_match_edges(self) -> LabelConfig:
-        if len(self.names) != len(self.edges) + 1:
-            raise ValueError(
-                f"labels.names must have one more entry than labels.edges "
-                f"({len(self.edges)} edges -> {len(self.edges) + 1} names), got {len(self.names)}"
-            )
-        if list(self.edges) != sorted(self.edges) or len(set(self.edges)) != len(self.edges):
-            raise ValueError(f"labels.edges must be strictly increasing, got {list(self.edges)}")
-        return self
 
 
 class Source(Strict):
@@ -88,7 +63,15 @@ class SimulatedSingleWheel(Source):
     """Multiply the run length (large-data mode)."""
     soil: str = "jlu_mars2"
     features: FeatureRecipe = FeatureRecipe()
-    labels: LabelConfig = LabelConfig()
+    labels: LabelSpec = LabelSpec()
+
+    @model_validator(mode="after")
+    def _embedded_is_reserved(self) -> SimulatedSingleWheel:
+        # The simulator always derives the embedded class (the ``embedded`` column), whether or not
+        # it is a target class, so the name is never free here.
+        if "embedded" in self.labels.names:
+            raise ValueError("labels.names: 'embedded' is reserved for the embedding class")
+        return self
 
     @property
     def feature_recipe(self) -> FeatureRecipe | None:
@@ -103,7 +86,7 @@ class TableSource(Source):
     target: str
     features: tuple[str, ...] | None = None
     task: Literal["classification", "regression"] = "classification"
-    labels: LabelConfig | None = None
+    labels: LabelSpec | None = None
     """When the target is continuous slip (percent), discretise it by these edges."""
     continuous_target: str | None = None
     """Optional continuous column kept beside a class target (error-vs-slip plots)."""

@@ -13,7 +13,7 @@ from pathlib import Path
 import pandas as pd
 
 from workbench.data.cleaning import drop_out_of_range_slip
-from workbench.data.features import FeatureConfig, build_feature_table
+from workbench.data.features import build_feature_table
 from workbench.evaluation.calibration import calibration_table
 from workbench.sim.single_wheel import simulate_runs
 
@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[2]
 def main(seed: int = 0) -> pd.DataFrame:
     t0 = time.perf_counter()
     runs = simulate_runs(10, seed=seed)
-    table, n_dropped = drop_out_of_range_slip(build_feature_table(runs, FeatureConfig()))
+    table, n_dropped = drop_out_of_range_slip(build_feature_table(runs))
     cal = calibration_table(table, seed=seed)
     elapsed = time.perf_counter() - t0
     print(f"SIMULATED data (default simulator, 10 runs, seed {seed}); {n_dropped} samples dropped by cleaning")

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.data.features import FeatureConfig, build_feature_table, sliding_variance
+from workbench.data.features import build_feature_table, sliding_variance
 from workbench.sim.single_wheel import simulate_runs
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -35,7 +35,7 @@ def main() -> dict:
         t = best_of(lambda nw=nw: sliding_variance(x, nw), repeats=3)
         rows.append({"n_window": nw, "seconds": t, "msamples_per_s": n / t / 1e6})
     runs = simulate_runs(10, seed=0)
-    t_table = best_of(lambda: build_feature_table(runs, FeatureConfig()), repeats=3)
+    t_table = best_of(lambda: build_feature_table(runs), repeats=3)
     print(f"{'n_window':>9}{'seconds':>10}{'Msamples/s':>12}")
     for r in rows:
         print(f"{r['n_window']:>9}{r['seconds']:>10.3f}{r['msamples_per_s']:>12.1f}")

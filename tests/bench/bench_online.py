@@ -26,9 +26,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from workbench.config import FeatureRecipe  # noqa: E402
 from workbench.data.features import build_feature_table  # noqa: E402
-from workbench.deploy import export_model, load_model, recipe_from_feature_recipe  # noqa: E402
+from workbench.data.recipe import FeatureRecipe  # noqa: E402
+from workbench.deploy import export_model, load_model  # noqa: E402
 from workbench.deploy.online import OnlineSlipEstimator  # noqa: E402
 from workbench.sim.single_wheel import simulate_runs  # noqa: E402
 
@@ -81,7 +81,7 @@ def replay_latency(model, run) -> tuple[np.ndarray, np.ndarray]:
 
 def main() -> dict:
     warnings.filterwarnings("ignore")
-    recipe = recipe_from_feature_recipe(FeatureRecipe())
+    recipe = FeatureRecipe().to_dict()
     table = build_feature_table(simulate_runs(10, seed=0)).rename(columns=recipe["names"])
     X, slip = table[FEATURES].to_numpy(), table["slip"].to_numpy()
     cls = np.asarray(CLASSES, object)[np.digitize(slip, EDGES)]

@@ -7,7 +7,8 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from workbench.data.features import FeatureConfig, build_feature_table, sliding_variance, window_statistics
+from workbench.data.features import build_feature_table, sliding_variance, window_statistics
+from workbench.data.recipe import FeatureRecipe
 from workbench.errors import ConfigError
 
 
@@ -83,7 +84,7 @@ def _raw(run, n, rng):
 def test_feature_table_per_run_windows_and_dropped_head():
     rng = np.random.default_rng(2)
     runs = [_raw(0, 40, rng), _raw(1, 25, rng), _raw(2, 5, rng)]
-    cfg = FeatureConfig(n_window=10)
+    cfg = FeatureRecipe(variance_window=10)
     ft = build_feature_table(runs, cfg)
     # 40 - 9 + 25 - 9 rows; run 2 is shorter than a window and contributes none.
     assert len(ft) == 31 + 16
@@ -101,8 +102,7 @@ def test_feature_table_per_run_windows_and_dropped_head():
 
 def test_feature_table_window_stats_columns():
     raw = _raw(0, 30, np.random.default_rng(3))
-    cfg = FeatureConfig(n_window=8, stats_signals=("accel_z",), stats=("mean", "rms"))
-    ft = build_feature_table([raw], cfg)
+    ft = build_feature_table([raw], FeatureRecipe(variance_window=8), stats_signals=("accel_z",), stats=("mean", "rms"))
     assert {"accel_z_mean", "accel_z_rms"} <= set(ft.columns)
     assert ft["accel_z_mean"].iloc[0] == pytest.approx(raw["accel_z"].iloc[:8].mean())
     assert ft["accel_z_rms"].iloc[-1] == pytest.approx(np.sqrt((raw["accel_z"].iloc[-8:] ** 2).mean()))

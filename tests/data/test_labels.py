@@ -5,11 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from pydantic import ValidationError
 
 from workbench.data.cleaning import drop_out_of_range_slip
-from workbench.data.features import FeatureConfig, build_feature_table
-from workbench.data.labels import EmbeddingRule, LabelConfig, add_labels, embedded_mask, slip_classes
-from workbench.errors import ConfigError, DataError
+from workbench.data.features import build_feature_table
+from workbench.data.labels import EmbeddingRule, LabelSpec, add_labels, embedded_mask, slip_classes
+from workbench.data.recipe import FeatureRecipe
+from workbench.errors import DataError
 
 
 def test_slip_classes_edges_inclusive_on_the_left():
@@ -20,10 +22,12 @@ def test_slip_classes_edges_inclusive_on_the_left():
 def test_custom_edges_and_names():
     got = slip_classes([5, 20, 50], edges=(10.0,), names=("ok", "slipping"))
     assert list(got) == ["ok", "slipping", "slipping"]
-    with pytest.raises(ConfigError):
-        LabelConfig(edges=(30.0,), names=("a", "b", "c"))
-    with pytest.raises(ConfigError):
-        LabelConfig(edges=(60.0, 30.0))
+    with pytest.raises(ValidationError, match="one more entry than labels.edges"):
+        LabelSpec(edges=(30.0,), names=("a", "b", "c"))
+    with pytest.raises(ValidationError, match="strictly increasing"):
+        LabelSpec(edges=(60.0, 30.0))
+    with pytest.raises(ValidationError, match="reserved"):
+        LabelSpec(names=("low", "moderate", "embedded"), embedding=True)
     with pytest.raises(DataError):
         slip_classes([np.nan])
 
@@ -46,11 +50,11 @@ def test_embedded_after_high_slip_episode():
     run = _stream(True)
     mask = embedded_mask(run)
     assert mask[300:].all() and not mask[:300].any()
-    labels = add_labels(run, LabelConfig(embedded=True))
+    labels = add_labels(run, LabelSpec(embedding=True))
     assert (labels[300:] == "embedded").all()
     assert (labels[:200] == "low").all() and (labels[200:300] == "high").all()
     # Without the fourth class the stalled wheel looks like low slip (paper 001's artefact).
-    assert (add_labels(run, LabelConfig())[300:] == "low").all()
+    assert (add_labels(run, LabelSpec())[300:] == "low").all()
 
 
 def test_stall_without_high_slip_is_not_embedding():
@@ -75,7 +79,7 @@ def test_feature_table_four_classes():
     run = _stream(True)
     for c in ("accel_x", "gyro_y", "accel_z"):
         run[c] = np.random.default_rng(0).standard_normal(len(run))
-    ft = build_feature_table([run], FeatureConfig(n_window=10, labels=LabelConfig(embedded=True)))
+    ft = build_feature_table([run], FeatureRecipe(variance_window=10), LabelSpec(embedding=True))
     assert list(ft["label"].cat.categories) == ["low", "moderate", "high", "embedded"]
     assert (ft.loc[ft.t >= 3.0, "label"] == "embedded").all()
 

@@ -12,15 +12,15 @@ from functools import cache, lru_cache
 import numpy as np
 import pandas as pd
 
-from workbench.config import FeatureRecipe
 from workbench.data.features import build_feature_table
-from workbench.deploy import export_model, recipe_from_feature_recipe
+from workbench.data.recipe import FeatureRecipe
+from workbench.deploy import export_model
 from workbench.sim.single_wheel import simulate_runs
 
 FEATURES = ("torque_abs", "var_accel_x", "var_gyro_y", "var_accel_z")
 CLASSES = ("low", "moderate", "high")
 EDGES = (30.0, 60.0)
-RECIPE = recipe_from_feature_recipe(FeatureRecipe())
+RECIPE = FeatureRecipe().to_dict()
 
 
 @lru_cache(maxsize=1)

@@ -11,17 +11,14 @@ Variances are population variances (``ddof = 0``), matching paper 000 eq. 24-26,
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 import pandas as pd
 from numpy.lib.stride_tricks import sliding_window_view
 
-from workbench.data.labels import LabelConfig, add_labels
+from workbench.data.labels import LabelSpec, add_labels
+from workbench.data.recipe import FeatureRecipe, variance_column
 from workbench.errors import ConfigError, DataError
 
-#: Default sliding-variance signals (paper 000 eq. 24-26: accel-x, pitch rate, accel-z).
-PAPER_VARIANCE_SIGNALS: tuple[str, ...] = ("accel_x", "gyro_y", "accel_z")
 WINDOW_STATS: tuple[str, ...] = ("mean", "std", "min", "max", "skew", "kurtosis", "rms", "band_energy")
 
 
@@ -160,102 +157,15 @@ def window_statistics(x: np.ndarray, n_window: int, stats: tuple[str, ...] = WIN
     return {s: out[s] for s in stats}
 
 
-#: The |T| feature (paper 000 eq. 23); its name is the same in the table and in a study.
-TORQUE_ABS = "torque_abs"
-
-
-def variance_column(signal: str) -> str:
-    """The feature table's column of the sliding variance of raw column ``signal``: ``<signal>_var``."""
-    return f"{signal}_var"
-
-
-def variance_feature(signal: str) -> str:
-    """A study's (and a model's) name for the sliding variance of ``signal``: ``var_<signal>``."""
-    return f"var_{signal}"
-
-
-@dataclass(frozen=True)
-class StudyFeatures:
-    """A study's feature list (``data.features.features``) read as a recipe.
-
-    Attributes
-    ----------
-    abs_torque : bool
-        Whether ``torque_abs`` is listed.
-    variance_signals : tuple of str
-        The raw columns ``<col>`` of every listed ``var_<col>``, in order.
-    names : dict
-        Feature-table column (``accel_x_var``) -> study feature name (``var_accel_x``).
-    """
-
-    abs_torque: bool
-    variance_signals: tuple[str, ...]
-    names: dict[str, str]
-
-
-def parse_study_features(features: tuple[str, ...] | list[str]) -> StudyFeatures:
-    """Read ``torque_abs`` / ``var_<raw column>`` names into a recipe (the one place the naming is parsed).
-
-    Raises
-    ------
-    DataError
-        A name that is neither ``torque_abs`` nor ``var_<raw column>``.
-    """
-    signals: list[str] = []
-    for feat in features:
-        if feat == TORQUE_ABS:
-            continue
-        if not feat.startswith("var_") or feat == "var_":
-            raise DataError(
-                f"data.features.features: unknown feature {feat!r}; expected {TORQUE_ABS!r} or 'var_<raw column>' "
-                "(e.g. var_accel_x, var_gyro_y, var_accel_z)"
-            )
-        signals.append(feat.removeprefix("var_"))
-    names = {variance_column(s): variance_feature(s) for s in signals}
-    return StudyFeatures(abs_torque=TORQUE_ABS in features, variance_signals=tuple(signals), names=names)
-
-
-@dataclass(frozen=True)
-class FeatureConfig:
-    """What :func:`build_feature_table` computes.
-
-    Parameters
-    ----------
-    n_window : int
-        Sliding-window length N_w in samples (paper 000 does not state it; 30 = 0.3 s at 100 Hz, chosen in calibration).
-    abs_torque : bool
-        Include ``torque_abs = |T|`` (paper 000 eq. 23).
-    variance_signals : tuple of str
-        Raw columns whose sliding variance becomes ``<col>_var`` (paper 000 eq. 24-26 by default).
-    stats_signals, stats : tuple of str
-        Optional window statistics, columns ``<col>_<stat>`` (see :func:`window_statistics`).
-    fs, band : float, (float, float)
-        Sampling rate and the band (Hz) of ``band_energy``.
-    labels : LabelConfig
-        Class edges / names and whether to derive the ``embedded`` class.
-    """
-
-    n_window: int = 30
-    abs_torque: bool = True
-    variance_signals: tuple[str, ...] = PAPER_VARIANCE_SIGNALS
-    stats_signals: tuple[str, ...] = ()
-    stats: tuple[str, ...] = WINDOW_STATS
-    fs: float = 100.0
-    band: tuple[float, float] = (2.0, 15.0)
-    labels: LabelConfig = field(default_factory=LabelConfig)
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.n_window, int | np.integer) or self.n_window < 1:
-            raise ConfigError(f"n_window must be an integer >= 1, got {self.n_window!r}", location="n_window")
-
-    def feature_names(self) -> list[str]:
-        names = ["torque_abs"] if self.abs_torque else []
-        names += [variance_column(c) for c in self.variance_signals]
-        names += [f"{c}_{s}" for c in self.stats_signals for s in self.stats]
-        return names
-
-
-def build_feature_table(runs: list[pd.DataFrame] | pd.DataFrame, feature_config: FeatureConfig | None = None) -> pd.DataFrame:
+def build_feature_table(
+    runs: list[pd.DataFrame] | pd.DataFrame,
+    recipe: FeatureRecipe | None = None,
+    labels: LabelSpec | None = None,
+    *,
+    stats_signals: tuple[str, ...] = (),
+    stats: tuple[str, ...] = WINDOW_STATS,
+    band: tuple[float, float] = (2.0, 15.0),
+) -> pd.DataFrame:
     """Modelling table from raw runs: one row per sample with a full window.
 
     Parameters
@@ -263,21 +173,29 @@ def build_feature_table(runs: list[pd.DataFrame] | pd.DataFrame, feature_config:
     runs : list of DataFrame or DataFrame
         Raw runs (columns ``run``, ``t``, ``torque``, ``slip``, the IMU columns...), e.g. from
         :func:`workbench.sim.single_wheel.simulate_runs`; a single concatenated frame is split by ``run``.
-    feature_config : FeatureConfig, optional
+    recipe : FeatureRecipe, optional
+        Window N_w, ``|T|`` and the sliding-variance signals (paper 000 eq. 23-26 by default).
+    labels : LabelSpec, optional
+        Class edges / names and whether to derive the ``embedded`` class.
+    stats_signals, stats : tuple of str
+        Optional window statistics, columns ``<col>_<stat>`` (see :func:`window_statistics`).
+    band : (float, float)
+        The band (Hz) of ``band_energy``, at the recipe's sampling rate.
 
     Returns
     -------
     DataFrame
-        Columns ``run``, ``t``, the features (:meth:`FeatureConfig.feature_names`), ``slip`` (percent,
-        as logged) and ``label`` (categorical; see :mod:`workbench.data.labels`). The first
-        ``n_window - 1`` samples of every run are dropped. Labels are derived on the *full* raw
-        run (the embedding rule looks back in time) before the drop. No cleaning is applied
-        here: use :func:`workbench.data.cleaning.drop_out_of_range_slip`.
+        Columns ``run``, ``t``, the features (:meth:`FeatureRecipe.batch_names`, then the window
+        statistics), ``slip`` (percent, as logged) and ``label`` (categorical; see
+        :mod:`workbench.data.labels`). The first ``n_window - 1`` samples of every run are dropped.
+        Labels are derived on the *full* raw run (the embedding rule looks back in time) before the
+        drop. No cleaning is applied here: use :func:`workbench.data.cleaning.drop_out_of_range_slip`.
     """
-    cfg = feature_config or FeatureConfig()
+    cfg = recipe if recipe is not None else FeatureRecipe()
+    spec = labels if labels is not None else LabelSpec()
     frames = _split_runs(runs)
     needed = {"run", "t", "slip"} | ({"torque"} if cfg.abs_torque else set())
-    needed |= set(cfg.variance_signals) | set(cfg.stats_signals)
+    needed |= set(cfg.variance_signals) | set(stats_signals)
     n = cfg.n_window
     parts = []
     for df in frames:
@@ -286,22 +204,22 @@ def build_feature_table(runs: list[pd.DataFrame] | pd.DataFrame, feature_config:
             raise DataError(f"raw run is missing column(s) {missing}", location=f"run {df['run'].iloc[0] if 'run' in df else '?'}")
         if len(df) < n:
             continue  # a run shorter than one window contributes no rows
-        labels = add_labels(df, cfg.labels)
+        row_labels = add_labels(df, spec)
         cols: dict[str, np.ndarray] = {"run": df["run"].to_numpy()[n - 1:], "t": df["t"].to_numpy()[n - 1:]}
         if cfg.abs_torque:
             cols["torque_abs"] = np.abs(df["torque"].to_numpy(dtype=float))[n - 1:]
         for c in cfg.variance_signals:
             cols[variance_column(c)] = sliding_variance(df[c].to_numpy(dtype=float), n)
-        for c in cfg.stats_signals:
-            for s, v in window_statistics(df[c].to_numpy(), n, cfg.stats, fs=cfg.fs, band=cfg.band).items():
+        for c in stats_signals:
+            for s, v in window_statistics(df[c].to_numpy(), n, stats, fs=cfg.fs, band=band).items():
                 cols[f"{c}_{s}"] = v
         cols["slip"] = df["slip"].to_numpy(dtype=float)[n - 1:]
-        cols["label"] = labels.to_numpy()[n - 1:]
+        cols["label"] = row_labels.to_numpy()[n - 1:]
         parts.append(pd.DataFrame(cols))
     if not parts:
         raise DataError(f"no run has at least n_window={n} samples")
     table = pd.concat(parts, ignore_index=True)
-    table["label"] = pd.Categorical(table["label"], categories=cfg.labels.class_names())
+    table["label"] = pd.Categorical(table["label"], categories=spec.class_names())
     return table
 
 

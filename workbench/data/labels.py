@@ -29,7 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from pydantic import model_validator
 
+from workbench.data.spec_model import SpecModel
 from workbench.errors import ConfigError, DataError
 from workbench.estimators.discretised import class_codes
 
@@ -47,26 +49,48 @@ class EmbeddingRule:
     lookback: float = 3.0  # s
 
 
-@dataclass(frozen=True)
-class LabelConfig:
-    """Class edges (percent), class names, and whether to add the ``embedded`` class."""
+class LabelSpec(SpecModel):
+    """The slip classes: edges in percent, class names, and whether the ``embedded`` class is added.
+
+    The one label specification of the workbench: ``labels`` of a study file, the labelling of raw
+    runs (:func:`add_labels`), and the classes a model file gives a slip estimate (``classes`` and
+    ``class_edges`` of its manifest).
+
+    Attributes
+    ----------
+    edges : tuple of float
+        Class edges in percent, strictly increasing; ``low < 30 <= moderate < 60 <= high`` by default.
+    names : tuple of str
+        ``len(edges) + 1`` class names.
+    embedding : bool
+        Add a fourth class ``embedded`` derived from the raw streams (stall detection; module docstring).
+    """
 
     edges: tuple[float, ...] = (30.0, 60.0)
     names: tuple[str, ...] = ("low", "moderate", "high")
-    embedded: bool = False
-    embedding: EmbeddingRule = EmbeddingRule()
+    embedding: bool = False
+    """Add a fourth class ``embedded`` derived from the raw streams (stall detection)."""
 
-    def __post_init__(self) -> None:
+    @model_validator(mode="after")
+    def _names_match_edges(self) -> LabelSpec:
         if len(self.names) != len(self.edges) + 1:
-            raise ConfigError(f"{len(self.edges)} edges need {len(self.edges) + 1} class names, got {list(self.names)}",
-                              location="labels.names")
+            raise ValueError(
+                f"labels.names must have one more entry than labels.edges "
+                f"({len(self.edges)} edges -> {len(self.edges) + 1} names), got {len(self.names)}"
+            )
         if list(self.edges) != sorted(self.edges) or len(set(self.edges)) != len(self.edges):
-            raise ConfigError(f"class edges must be strictly increasing, got {list(self.edges)}", location="labels.edges")
-        if self.embedded and "embedded" in self.names:
-            raise ConfigError("'embedded' is reserved for the embedding class", location="labels.names")
+            raise ValueError(f"labels.edges must be strictly increasing, got {list(self.edges)}")
+        if self.embedding and "embedded" in self.names:
+            raise ValueError("labels.names: 'embedded' is reserved for the embedding class")
+        return self
 
     def class_names(self) -> list[str]:
-        return list(self.names) + (["embedded"] if self.embedded else [])
+        """The class order: ``names``, then ``embedded`` when the embedding class is added."""
+        return list(self.names) + (["embedded"] if self.embedding else [])
+
+    def classify(self, slip: np.ndarray | pd.Series) -> np.ndarray:
+        """Class name per slip value by the edges (:func:`slip_classes`; ``embedded`` is never given here)."""
+        return slip_classes(slip, self.edges, self.names)
 
 
 def slip_classes(slip: np.ndarray | pd.Series, edges: tuple[float, ...] = (30.0, 60.0),
@@ -123,9 +147,10 @@ def _dt(t: np.ndarray) -> float:
     return float(np.median(np.diff(t))) if len(t) > 1 else 0.0
 
 
-def add_labels(run: pd.DataFrame, config: LabelConfig = LabelConfig()) -> pd.Series:
-    """Labels of one raw run: slip classes, overridden by ``embedded`` when ``config.embedded``."""
-    labels = slip_classes(run["slip"].to_numpy(), config.edges, config.names)
-    if config.embedded:
-        labels = np.where(embedded_mask(run, config.embedding), "embedded", labels)
-    return pd.Series(labels, index=run.index, name="label", dtype=object)
+def add_labels(run: pd.DataFrame, labels: LabelSpec | None = None, rule: EmbeddingRule = EmbeddingRule()) -> pd.Series:
+    """Labels of one raw run: slip classes, overridden by ``embedded`` (by ``rule``) when ``labels.embedding``."""
+    spec = labels if labels is not None else LabelSpec()
+    out = spec.classify(run["slip"].to_numpy())
+    if spec.embedding:
+        out = np.where(embedded_mask(run, rule), "embedded", out)
+    return pd.Series(out, index=run.index, name="label", dtype=object)

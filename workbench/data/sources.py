@@ -131,8 +131,8 @@ def load_dataset(config, store=None) -> Dataset:
 def simulated_single_wheel(data, *, seed: int) -> Dataset:
     """Simulate the testbed and build the paper-000 feature table with slip classes."""
     from workbench.data.cleaning import drop_out_of_range_slip
-    from workbench.data.features import FeatureConfig, build_feature_table, parse_study_features
-    from workbench.data.labels import LabelConfig, slip_classes
+    from workbench.data.features import build_feature_table
+    from workbench.data.labels import LabelSpec
     from workbench.sim.single_wheel import SimOptions, simulate_runs
 
     sim_seed = data.seed if data.seed is not None else seed
@@ -142,25 +142,18 @@ def simulated_single_wheel(data, *, seed: int) -> Dataset:
     runs = simulate_runs(n_runs=data.runs, seed=sim_seed, **options)
     from workbench.data.window_tensor import trailing_tensor
     recipe = data.features
-    parsed = parse_study_features(recipe.features)
-    names = parsed.names
-    labels = LabelConfig(edges=tuple(data.labels.edges), names=tuple(data.labels.names), embedded=True)
-    fcfg = FeatureConfig(
-        n_window=recipe.variance_window,
-        abs_torque=parsed.abs_torque,
-        variance_signals=parsed.variance_signals,
-        labels=labels,
-    )
-    table = build_feature_table(runs, fcfg).rename(columns=names)
+    # The embedded class is always derived (the ``embedded`` column); it is a target class only
+    # when the study's labels ask for it.
+    labels = LabelSpec(edges=tuple(data.labels.edges), names=tuple(data.labels.names), embedding=True)
+    table = build_feature_table(runs, recipe, labels).rename(columns=recipe.names)
     n_raw = len(table)
     slip_raw = table["slip"].to_numpy(dtype=float)
     table, n_dropped = drop_out_of_range_slip(table)
     # The raw window behind every kept row (the recipe's raw signals over the same trailing window).
-    raw_channels = (("torque",) if parsed.abs_torque else ()) + parsed.variance_signals
-    windows = trailing_tensor(runs, raw_channels, recipe.variance_window, rate=100.0,
+    windows = trailing_tensor(runs, recipe.raw_columns(), recipe.n_window, rate=100.0,
                               keep=(slip_raw >= 0) & (slip_raw <= 100))
     embedded = (table["label"].astype(str) == "embedded").to_numpy()
-    three = slip_classes(table["slip"].to_numpy(), tuple(data.labels.edges), tuple(data.labels.names))
+    three = data.labels.classify(table["slip"].to_numpy())
     classes = tuple(data.labels.names)
     if data.labels.embedding:
         target_values = np.where(embedded, "embedded", three)

@@ -1,6 +1,7 @@
 """Deploying the chosen model, one wing without a circle.
 
-- :mod:`~workbench.deploy.schema`: the feature recipe and the input/output schema of a model;
+- :mod:`~workbench.deploy.schema`: the input/output schema of a model (its feature recipe is
+  :class:`workbench.data.recipe.FeatureRecipe`);
 - :mod:`~workbench.deploy.model`: :class:`DeployedModel`, predicting feature tables and raw runs;
 - :mod:`~workbench.deploy.artefact`: the ``.wbm`` model file (``export_model`` / ``load_model``);
 - :mod:`~workbench.deploy.fast_path`: the per-sample path (:func:`compile_row_predictor`);
@@ -19,12 +20,11 @@ from workbench.deploy.artefact import (
 )
 from workbench.deploy.fast_path import compile_row_predictor
 from workbench.deploy.model import DeployedModel
-from workbench.deploy.schema import FeatureRecipeSpec, ModelSchema, recipe_from_feature_recipe
+from workbench.deploy.schema import ModelSchema
 from workbench.stats.gaussian import gaussian_class_probabilities
 
 __all__ = [
     "DeployedModel",
-    "FeatureRecipeSpec",
     "ModelSchema",
     "compile_row_predictor",
     "export_decision",
@@ -33,5 +33,4 @@ __all__ = [
     "gaussian_class_probabilities",
     "load_model",
     "read_manifest",
-    "recipe_from_feature_recipe",
 ]

@@ -60,12 +60,14 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from pydantic import ValidationError
 from sklearn.base import is_regressor
 
+from workbench.data.labels import LabelSpec
+from workbench.data.recipe import FeatureRecipe
 from workbench.deploy import seal
 from workbench.deploy.manifest_check import check_agrees
 from workbench.deploy.model import DeployedModel
-from workbench.deploy.schema import FeatureRecipeSpec, recipe_from_feature_recipe
 from workbench.deploy.seal import resolve_key
 from workbench.engine.atomic import write_atomic
 from workbench.engine.fingerprint import library_versions
@@ -161,7 +163,7 @@ def export_model(
     features: Sequence[str],
     classes: Sequence[str] | None = None,
     class_edges: Sequence[float] | None = None,
-    recipe: Mapping[str, Any] | None = None,
+    recipe: FeatureRecipe | Mapping[str, Any] | None = None,
     task: str = "classification",
     metrics: Mapping[str, Any] | None = None,
     data_fingerprint: str | None = None,
@@ -184,9 +186,10 @@ def export_model(
     classes, class_edges : sequence, optional
         Ordered class names and the inner edges (percent slip) that cut a regressor's output into
         them (``edges[i-1] <= v < edges[i]``). A regressor on a classification task needs both.
-    recipe : mapping, optional
-        ``n_window``, ``abs_torque``, ``variance_signals``, ``names`` (batch -> feature name),
-        ``fs``: how raw streams become the features (see :func:`recipe_from_feature_recipe`).
+    recipe : FeatureRecipe or mapping, optional
+        How raw streams become the features: a :class:`~workbench.data.recipe.FeatureRecipe`
+        or its model-file dict (``n_window``, ``abs_torque``, ``variance_signals``, ``names``
+        (batch -> feature name), ``fs``; :meth:`FeatureRecipe.to_dict`).
         Without it the model predicts feature tables only.
     task : {"classification", "regression"}
     metrics, data_fingerprint, study, spec
@@ -220,15 +223,23 @@ def export_model(
     kind = estimator_kind(estimator)
     if class_edges is not None:
         class_edges = [float(e) for e in class_edges]
-        if kind in ("regressor", "gpr") and (classes is None or len(classes) != len(class_edges) + 1):
-            raise ArtefactError(f"{len(class_edges)} class edges need {len(class_edges) + 1} classes, got "
-                                f"{None if classes is None else list(classes)}", location="class_edges")
+        if kind in ("regressor", "gpr"):  # the model gives a class by the label spec's edges
+            if classes is None or len(classes) != len(class_edges) + 1:
+                raise ArtefactError(f"{len(class_edges)} class edges need {len(class_edges) + 1} classes, got "
+                                    f"{None if classes is None else list(classes)}", location="class_edges")
+            try:
+                LabelSpec(edges=tuple(class_edges), names=tuple(str(c) for c in classes))
+            except ValidationError as exc:
+                msg = str(exc.errors(include_url=False)[0]["msg"]).removeprefix("Value error, ")
+                raise ArtefactError(msg, location="class_edges") from None
     if task == "classification" and kind in ("regressor", "gpr") and class_edges is None:
         raise ArtefactError("a regressor on a classification task needs class_edges and classes to give a class",
                             location="class_edges")
-    recipe_dict = FeatureRecipeSpec.from_dict(recipe).to_dict() if recipe is not None else None
+    if isinstance(recipe, FeatureRecipe):
+        recipe = recipe.to_dict()
+    recipe_dict = FeatureRecipe.from_dict(recipe).to_dict() if recipe is not None else None
     if recipe_dict is not None:
-        spec_r = FeatureRecipeSpec.from_dict(recipe_dict)
+        spec_r = FeatureRecipe.from_dict(recipe_dict)
         produced = {spec_r.feature_name(b) for b in spec_r.batch_names()}
         missing = [f for f in features if f not in produced]
         if missing:
@@ -408,7 +419,7 @@ def export_decision(path: str | Path, decision: Any, dataset: Any, *, config: An
         # (workbench.deploy.window_stream reads the layout back); it has no variance recipe.
         features = features + dataset.windows.names()
     elif data is not None and data.feature_recipe is not None:  # the source declares its recipe
-        recipe = recipe_from_feature_recipe(data.feature_recipe)
+        recipe = data.feature_recipe.to_dict()
     metrics = {"cv": dict(getattr(decision, "cv_summary", {}) or {}),
                "test": dict(decision.test_metrics) if getattr(decision, "test_metrics", None) else None,
                "metric": getattr(decision, "metric", None), "chosen": getattr(decision, "chosen", None)}

@@ -25,10 +25,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from workbench.data.features import FeatureConfig, build_feature_table
-from workbench.data.labels import LabelConfig
+from workbench.data.features import build_feature_table
+from workbench.data.labels import LabelSpec
+from workbench.data.recipe import FeatureRecipe
 from workbench.data.validation import closest_names, describe_columns
-from workbench.deploy.schema import FeatureRecipeSpec, ModelSchema
+from workbench.deploy.schema import ModelSchema
 from workbench.errors import ArtefactError, DataError
 from workbench.estimators.introspection import final_step, is_gp
 from workbench.stats.gaussian import gaussian_class_probabilities
@@ -87,9 +88,17 @@ class DeployedModel:
         return self.manifest["kind"]
 
     @property
-    def recipe(self) -> FeatureRecipeSpec | None:
+    def recipe(self) -> FeatureRecipe | None:
+        """How raw streams become the model's features (None: the model reads feature tables only)."""
         r = self.manifest.get("recipe")
-        return FeatureRecipeSpec.from_dict(r) if r else None
+        return FeatureRecipe.from_dict(r) if r else None
+
+    @property
+    def labels(self) -> LabelSpec | None:
+        """The label spec by which a slip estimate gets a class (None without class edges)."""
+        if self.class_edges is None or self.classes is None:
+            return None
+        return LabelSpec(edges=self.class_edges, names=tuple(self.classes))
 
     @property
     def metrics(self) -> dict:
@@ -252,10 +261,8 @@ class DeployedModel:
             # build_feature_table labels rows from the logged slip; the labels are not used here.
             df["slip"] = 0.0
             prepared.append(df)
-        cfg = FeatureConfig(n_window=recipe.n_window, abs_torque=recipe.abs_torque,
-                            variance_signals=recipe.variance_signals, labels=LabelConfig())
         try:
-            table = build_feature_table(prepared, cfg)
+            table = build_feature_table(prepared, recipe)
         except DataError as exc:
             raise DataError(str(exc), source=source) from None
         logged = np.concatenate([df["slip_logged"].to_numpy(float)[recipe.n_window - 1:] for df in prepared

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from workbench.data.features import variance_column
+from workbench.data.recipe import TORQUE_ABS, FeatureRecipe, variance_column
 from workbench.deploy.fast_path import compile_row_predictor
 from workbench.errors import ArtefactError, DataError
 
@@ -146,7 +146,7 @@ class OnlineSlipEstimator:
             raise ArtefactError("the model has no feature recipe (it was trained on a feature table), so raw samples "
                                 "cannot be turned into its features", source=model.source)
         self.model = model
-        self.recipe = recipe
+        self.recipe: FeatureRecipe = recipe
         self.columns: tuple[str, ...] = recipe.raw_columns()
         self.n_window = recipe.n_window
         self._predict = compile_row_predictor(model)
@@ -154,7 +154,7 @@ class OnlineSlipEstimator:
         # For each model feature: ("torque", 0) for |T| or ("var", j) for the j-th variance signal.
         slots = {}
         if recipe.abs_torque:
-            slots[recipe.feature_name("torque_abs")] = ("torque", 0)
+            slots[recipe.feature_name(TORQUE_ABS)] = ("torque", 0)
         for j, sig in enumerate(recipe.variance_signals):
             slots[recipe.feature_name(variance_column(sig))] = ("var", j)
         missing = [f for f in model.features if f not in slots]

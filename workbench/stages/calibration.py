@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from workbench.data.features import TORQUE_ABS, variance_column, variance_feature
+from workbench.data.recipe import TORQUE_ABS, variance_column, variance_feature
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation.calibration import PAPER_FIGURES, calibration_table
