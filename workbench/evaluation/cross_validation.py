@@ -13,16 +13,25 @@ enters the same leaderboard and tests as the classifiers.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
 from workbench.data.splits import Splits
-from workbench.engine.seeds import Seeds
-from workbench.errors import UserError
-from workbench.estimators.discretised import class_codes
+from workbench.errors import ConfigError
 from workbench.evaluation.fit_store import FitStore, StoredFit
+from workbench.evaluation.fold_fit import (
+    OWN_ESTIMATORS,
+    FitJob,
+    FitPlan,
+    describe_fit,
+    fit_target,
+    fold_seed,
+    model_matrix,
+    run_fit_job,
+)
+from workbench.evaluation.fold_scores import FoldScores
+from workbench.evaluation.fold_scoring import discretise_codes, score_folds
 from workbench.evaluation.models import (
     ModelSpec,
     build_model,
@@ -32,157 +41,8 @@ from workbench.evaluation.models import (
     training_rows,
 )
 
-
-@dataclass(frozen=True)
-class FoldScores:
-    """Per-fold results of one model on the shared folds.
-
-    ``oof[r, i]`` is the class code (index into ``labels``) predicted for row ``i`` in repeat
-    ``r`` when row ``i`` was in a test fold of that repeat, else -1. ``oof_value`` holds the
-    continuous prediction of regressors (NaN elsewhere).
-    """
-
-    label: str
-    spec: ModelSpec
-    metrics: dict[str, np.ndarray]
-    fit_seconds: np.ndarray
-    predict_seconds: np.ndarray
-    oof: np.ndarray | None
-    oof_value: np.ndarray | None
-    labels: tuple[str, ...] | None
-    features: tuple[str, ...]
-    n_train: np.ndarray = field(repr=False, default=None)
-    n_test: np.ndarray = field(repr=False, default=None)
-    fold_ids: tuple[int, ...] = ()
-    """Indices into ``splits.folds`` of the folds scored, in the order of the per-fold arrays."""
-
-    def mean(self, metric: str) -> float:
-        return float(np.mean(self.metrics[metric]))
-
-    def std(self, metric: str) -> float:
-        return float(np.std(self.metrics[metric], ddof=1)) if len(self.metrics[metric]) > 1 else 0.0
-
-    def summary(self, metrics: tuple[str, ...] | None = None) -> dict[str, Any]:
-        names = metrics or tuple(self.metrics)
-        out: dict[str, Any] = {"model": self.label}
-        for m in names:
-            out[f"{m}_mean"] = self.mean(m)
-            out[f"{m}_std"] = self.std(m)
-        out["fit_seconds"] = float(np.mean(self.fit_seconds))
-        out["predict_seconds"] = float(np.mean(self.predict_seconds))
-        return out
-
-
-@dataclass(frozen=True)
-class _Job:
-    spec: ModelSpec
-    X: np.ndarray
-    y_fit: np.ndarray
-    train: np.ndarray
-    test: np.ndarray
-    seed: int
-    n_classes: int
-    decode: np.ndarray | None = None
-    """Sorted class labels when ``y_fit`` holds their integer codes (see :func:`_fit_target`)."""
-    classes: tuple[str, ...] | None = None
-    """Declared class order (ZeroR/OneR tie-breaks, see :func:`build_model`)."""
-    window: tuple[int, int] | None = None
-    """``(n_channels, length)`` of the raw window ending every row of ``X`` (raw-window models)."""
-    where: str = ""
-    """The fit in words (model, repeat, fold, test runs), for an error raised by the fit."""
-    store_root: str | None = None
-    """Fit store folder the worker writes the finished fit to (None: not stored)."""
-    fit_key: str | None = None
-
-
-def fold_seed(study_seed: int, identity: str, fold_index: int) -> int:
-    """Seed of one fit: a function of the study seed, the model's identity and the fold only.
-
-    ``identity`` is the model's spec hash (:func:`~workbench.evaluation.models.model_identity`),
-    never its display label; the derivation is the seed service's (:meth:`Seeds.model`).
-    """
-    return Seeds(study_seed).model(identity, fold_index)
-
-
-def _run_job(job: _Job) -> tuple[np.ndarray, float, float]:
-    try:
-        est = build_model(job.spec, n_features=job.X.shape[1], n_classes=job.n_classes, seed=job.seed,
-                          classes=job.classes, window=job.window)
-        rows = training_rows(job.spec, job.train, job.seed)
-        t0 = time.perf_counter()
-        est.fit(job.X[rows], job.y_fit[rows])
-        t1 = time.perf_counter()
-        pred = np.asarray(est.predict(job.X[job.test]))
-        t2 = time.perf_counter()
-    except (UserError, MemoryError):
-        raise
-    except Exception as exc:
-        # Every fit finished before this one is already in the fit store: the re-run refits none.
-        raise UserError(f"{job.where}: the fit failed ({type(exc).__name__}: {exc}). Fits finished before "
-                        "this one are kept in the cache; re-running after a fix refits none of them.") from exc
-    if job.decode is not None:
-        pred = job.decode[pred]
-    if job.store_root is not None and job.fit_key is not None:
-        try:
-            FitStore(job.store_root).put(job.fit_key, StoredFit(pred, t1 - t0, t2 - t1), {"model": job.where})
-        except OSError:  # a remote (Dask) worker without the study's folder: the caller stores it
-            pass
-    return pred, t1 - t0, t2 - t1
-
-
-#: The workbench's own classifiers: their tie-breaks may depend on the label values, so they are
-#: fitted on the labels themselves rather than on integer codes.
-OWN_ESTIMATORS: tuple[str, ...] = ("zero_r", "one_r")
-
-
-def _fit_target(spec: ModelSpec, y_fit: np.ndarray, encode: bool) -> tuple[np.ndarray, np.ndarray | None]:
-    """``(y, decode)``: scikit-learn classifiers get integer codes of the sorted labels.
-
-    scikit-learn classifiers encode labels with ``np.unique`` (sorted) on every fit; on string
-    labels that is a large part of a small tree's fit, and an object array cannot be memory-mapped
-    by joblib (it is pickled into every work item). Codes of the sorted labels are encoded to the
-    same class indices, so the fitted model, its random draws and its predictions are identical;
-    predictions are decoded back to labels in the worker.
-    """
-    if not encode or spec.task != "classification" or spec.name in OWN_ESTIMATORS:
-        return y_fit, None
-    decode, codes = np.unique(y_fit, return_inverse=True)
-    return codes.astype(np.int16 if len(decode) < 2**15 else np.int64), decode
-
-
-def _codes(values: np.ndarray, labels: tuple[str, ...]) -> np.ndarray:
-    lookup = {lab: i for i, lab in enumerate(labels)}
-    return np.fromiter((lookup.get(v, -1) for v in values.tolist()), dtype=np.int16, count=len(values))
-
-
-#: Class code of each continuous value (the workbench's one edge convention).
-discretise_codes = class_codes
-
-
-def model_matrix(spec: ModelSpec, dataset, features: tuple[str, ...]
-                 ) -> tuple[np.ndarray, tuple[str, ...], tuple[int, int] | None]:
-    """``(X, feature columns used, window layout)`` of ``spec`` on ``dataset``.
-
-    Feature models read the ``features`` columns (float64). Raw-window models
-    (:func:`~workbench.evaluation.models.model_input`) read the dataset's window tensor flattened
-    channel-major (float32; :mod:`workbench.data.window_tensor`), after the ``features`` columns
-    for ``"features+window"`` models -- the columns used are then those features, none for a
-    pure window model.
-    """
-    kind = model_input(spec)
-    if kind == "features":
-        return dataset.frame.loc[:, list(features)].to_numpy(dtype=np.float64), tuple(features), None
-    tensor = getattr(dataset, "windows", None)
-    if tensor is None:
-        from workbench.errors import ConfigError
-
-        raise ConfigError(f"model '{model_label(spec)}' reads raw windows, and this study's data ({dataset.source}) "
-                          "has none: raw windows come with the raw_runs and simulated_single_wheel sources")
-    window = (tensor.n_channels, tensor.length)
-    if kind == "window":
-        return tensor.flat(), (), window
-    tab = dataset.frame.loc[:, list(features)].to_numpy(dtype=np.float32)
-    return np.hstack([tab, tensor.flat()]), tuple(features), window
+__all__ = ["CVRequest", "FoldScores", "cost_rank", "cross_validate", "cross_validate_many", "discretise_codes",
+           "fit_predict_holdout", "fold_seed", "model_matrix"]
 
 
 @dataclass(frozen=True)
@@ -194,30 +54,8 @@ class CVRequest:
     folds: tuple[int, ...] | None = None
 
 
-@dataclass
-class _Plan:
-    spec: ModelSpec
-    label: str
-    feats: tuple[str, ...]
-    labels: tuple[str, ...] | None
-    regressor_on_classes: bool
-    y_fit: np.ndarray
-    fold_ids: tuple[int, ...]
-    jobs: list[_Job]
-
-
-def _where(label: str, fold, groups: np.ndarray | None, group: str | None) -> str:
-    """``model 'X', repeat r, fold k (test runs a, b)``: the fit named for an error message."""
-    text = f"model '{label}', repeat {fold.repeat + 1}, fold {fold.fold + 1}"
-    if groups is not None:
-        names = [str(g) for g in np.unique(groups[fold.test])]
-        shown = ", ".join(names[:6]) + (f" and {len(names) - 6} more" if len(names) > 6 else "")
-        text += f" (test {group or 'group'}{'s' if len(names) > 1 else ''} {shown})"
-    return text
-
-
 def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: dict, targets: dict,
-          fits: FitStore | None = None) -> _Plan:
+          fits: FitStore | None = None) -> FitPlan:
     spec = ModelSpec.coerce(spec)
     label = model_label(spec)
     feats = tuple(features) if features is not None else tuple(dataset.features)
@@ -231,8 +69,6 @@ def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: d
     regressor_on_classes = dataset.task == "classification" and spec.task == "regression"
     if regressor_on_classes:
         if dataset.y_continuous is None or dataset.class_edges is None:
-            from workbench.errors import ConfigError
-
             raise ConfigError(
                 f"model '{label}' is a regressor; a classification study needs a continuous target "
                 "(data.continuous_target) and class edges (data.labels.edges) to compare it with classifiers"
@@ -245,7 +81,7 @@ def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: d
         encode = dataset.task == "classification"
         key = "codes" if (encode and spec.task == "classification" and spec.name not in OWN_ESTIMATORS) else "raw"
         if key not in targets:
-            targets[key] = _fit_target(spec, y_fit, encode)
+            targets[key] = fit_target(spec, y_fit, encode)
         fit_y, decode = targets[key]
         ykind = key
     fold_ids = tuple(range(len(splits.folds))) if folds is None else tuple(folds)
@@ -264,12 +100,12 @@ def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: d
         fseed = fold_seed(seed, identity, i)
         fit_key = (fits.key(identity, matrix_key, fold.train, fold.test, fseed, labels, window)
                    if fits is not None else None)
-        jobs.append(_Job(spec, X, fit_y, fold.train, fold.test, fseed, len(labels or ()), decode, labels, window,
-                         _where(label, fold, groups, group), str(fits.root) if fits is not None else None, fit_key))
-    return _Plan(spec, label, feats, labels, regressor_on_classes, y_fit, fold_ids, jobs)
+        jobs.append(FitJob(spec, X, fit_y, fold.train, fold.test, fseed, len(labels or ()), decode, labels, window,
+                         describe_fit(label, fold, groups, group), str(fits.root) if fits is not None else None, fit_key))
+    return FitPlan(spec, label, feats, labels, regressor_on_classes, y_fit, fold_ids, jobs)
 
 
-def _run_stored(jobs: list[_Job], executor, fits: FitStore | None, on_done) -> list:
+def _run_stored(jobs: list[FitJob], executor, fits: FitStore | None, on_done) -> list:
     """Outputs of ``jobs``: read from the fit store where a fit already ran, else fitted (and stored)."""
     outputs: list = [None] * len(jobs)
     todo = []
@@ -281,56 +117,12 @@ def _run_stored(jobs: list[_Job], executor, fits: FitStore | None, on_done) -> l
             outputs[k] = (hit.predictions, hit.fit_seconds, hit.predict_seconds)
             if on_done:
                 on_done()
-    done = executor.map(_run_job, [jobs[k] for k in todo], on_done=on_done) if todo else []
+    done = executor.map(run_fit_job, [jobs[k] for k in todo], on_done=on_done) if todo else []
     for k, out in zip(todo, done, strict=True):
         outputs[k] = out
         if fits is not None and jobs[k].fit_key is not None:  # a remote (Dask) worker's store is not this one
             fits.put(jobs[k].fit_key, StoredFit(*out), {"model": jobs[k].where})
     return outputs
-
-
-def _assemble(plan: _Plan, outputs: list, dataset, splits: Splits) -> FoldScores:
-    from workbench.stats.metrics import UNDEFINED_KAPPA, classification_scores, regression_scores
-
-    labels, fold_ids, y_fit = plan.labels, plan.fold_ids, plan.y_fit
-    y_true = dataset.y
-    n_rep = max(f.repeat for f in splits.folds) + 1
-    metrics: dict[str, list[float]] = {}
-    oof = np.full((n_rep, splits.n_rows), -1, np.int16) if labels else None
-    oof_value = (np.full((n_rep, splits.n_rows), np.nan, np.float32)
-                 if (plan.regressor_on_classes or not labels) else None)
-    for i, (pred, _, _) in zip(fold_ids, outputs, strict=True):
-        fold = splits.folds[i]
-        if labels:
-            if plan.regressor_on_classes:
-                codes = discretise_codes(pred, dataset.class_edges)
-                oof_value[fold.repeat, fold.test] = pred
-                scores = classification_scores(y_true[fold.test], np.asarray(labels, object)[codes], labels,
-                                               kappa_undefined=UNDEFINED_KAPPA)
-                scores.update(regression_scores(y_fit[fold.test], pred))
-            else:
-                codes = _codes(pred, labels)
-                scores = classification_scores(y_true[fold.test], pred, labels, kappa_undefined=UNDEFINED_KAPPA)
-            oof[fold.repeat, fold.test] = codes
-        else:
-            oof_value[fold.repeat, fold.test] = pred
-            scores = regression_scores(y_true[fold.test], pred)
-        for k, v in scores.items():
-            metrics.setdefault(k, []).append(float(v))
-    return FoldScores(
-        label=plan.label,
-        spec=plan.spec,
-        metrics={k: np.asarray(v) for k, v in metrics.items()},
-        fit_seconds=np.asarray([o[1] for o in outputs]),
-        predict_seconds=np.asarray([o[2] for o in outputs]),
-        oof=oof,
-        oof_value=oof_value,
-        labels=labels,
-        features=plan.feats,
-        n_train=np.asarray([len(splits.folds[i].train) for i in fold_ids]),
-        n_test=np.asarray([len(splits.folds[i].test) for i in fold_ids]),
-        fold_ids=fold_ids,
-    )
 
 
 def cross_validate_many(
@@ -364,7 +156,7 @@ def cross_validate_many(
     for k, out in zip(order, outputs, strict=True):
         p, j = flat[k]
         per_plan[p][j] = out
-    return [_assemble(plan, outs, dataset, splits) for plan, outs in zip(plans, per_plan, strict=True)]
+    return [score_folds(plan, outs, dataset, splits) for plan, outs in zip(plans, per_plan, strict=True)]
 
 
 #: Rough relative cost of one fit by zoo name (only the submission order depends on it).
@@ -426,7 +218,7 @@ def cross_validate(
     plan = _plan(spec, dataset, splits, seed, features, folds, {}, {}, fits)
     executor = executor or SerialExecutor()
     outputs = _run_stored(plan.jobs, executor, fits, on_done)
-    return _assemble(plan, outputs, dataset, splits)
+    return score_folds(plan, outputs, dataset, splits)
 
 
 def fit_predict_holdout(spec: ModelSpec | str, dataset, train: np.ndarray, test: np.ndarray, *, seed: int = 0,
