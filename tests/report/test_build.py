@@ -97,11 +97,11 @@ def test_report_never_runs_a_stage(toy_run, monkeypatch):
 
 def test_missing_section_module_shows_an_error_block_or_raises_when_strict(toy_run):
     cfg, ds, _, tmp_path = toy_run
-    # no override for "second" and no module workbench/report/sections/second.py
+    # no override for "second" and no section registered for it (workbench.report.sections.SECTIONS)
     report = render(cfg, ds, tmp_path, sections={"first": first_section})
     second = report.sections[-1]
     assert second.id == "second" and second.blocks[0].kind == "warning"
-    assert "sections/second.py" in second.blocks[0].text
+    assert "no report section is registered" in second.blocks[0].text
     assert "could not be shown" in report.path.read_text()
     with pytest.raises(LookupError, match="second"):
         render(cfg, ds, tmp_path, sections={"first": first_section}, strict=True)

@@ -47,7 +47,7 @@ class StageSpec:
     result_type: Any = None
     """The stage function's return annotation (None when undeclared)."""
     section: str = ""
-    """The report section that renders this stage's result (``report/sections/<section>.py``)."""
+    """Key of the report section that renders this stage's result (``workbench.report.sections.SECTIONS``)."""
 
     @property
     def inputs(self) -> tuple[str, ...]:

@@ -126,7 +126,7 @@ def _error_section(stage: str, message: str) -> Section:
 
 def _stage_section(stage: str, result: Any, rc: ReportContext, fn: SectionFn | None, strict: bool) -> Section:
     if fn is None:
-        message = f"there is no module workbench/report/sections/{stage}.py with an info() function"
+        message = f"no report section is registered for stage {stage!r} (workbench.report.sections.SECTIONS)"
         if strict:
             raise LookupError(message)
         log.warning("report section of stage %r: %s", stage, message)
