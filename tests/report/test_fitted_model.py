@@ -30,4 +30,5 @@ def test_panel_names_the_model_and_the_wrapper_scorer():
     assert any("scored with naive_bayes; the decision then chose svm" in t for t in texts)
     table = next(b for b in sec.blocks if isinstance(b, Table))
     assert "C" in set(table.frame["parameter"])
-    assert fitted_model_section(SimpleNamespace(), rc) is None
+    assert fitted_model_section(None, rc) is None
+    assert fitted_model_section(SimpleNamespace(estimator=None, chosen="svm", features=()), rc) is None

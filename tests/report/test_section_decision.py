@@ -16,7 +16,7 @@ from workbench.stages.significance import SignificanceParams
 
 
 def _run(ctx):
-    up = SimpleNamespace(scores={m: cross_validate(m, ctx.dataset, ctx.splits, seed=0) for m in ("zero_r", "j48")})
+    up = SimpleNamespace(scores={m: cross_validate(m, ctx.dataset, ctx.splits, seed=0) for m in ("zero_r", "j48")}, specs={})
     sig = SIGNIFICANCE(ctx, SignificanceParams(), baselines=up)
     res = STAGE(ctx, DecisionParams(), significance=sig)
     return res, info(res, ReportContext(ctx.config, ctx.dataset, ctx.splits, {}, {}))

@@ -23,7 +23,7 @@ def section(tmp_path_factory):
     ds = make_toy_dataset()
     ds.frame["embedded"] = ds.frame["slip"] > 75
     ctx = make_toy_context(ds, workdir=tmp_path_factory.mktemp("se"))
-    up = SimpleNamespace(scores={m: cross_validate(m, ds, ctx.splits, seed=0) for m in ("zero_r", "j48")})
+    up = SimpleNamespace(scores={m: cross_validate(m, ds, ctx.splits, seed=0) for m in ("zero_r", "j48")}, specs={})
     sig = SIGNIFICANCE(ctx, SignificanceParams(), baselines=up)
     dec = DECISION(ctx, DecisionParams(), significance=sig)
     res = STAGE(ctx, ErrorAnalysisParams(), decision=dec, significance=sig)

@@ -17,7 +17,7 @@ from workbench.stages.significance import STAGE, SignificanceParams
 @pytest.fixture(scope="module")
 def section(tmp_path_factory):
     ctx = make_toy_context(protocol="holdout", workdir=tmp_path_factory.mktemp("ss"))
-    up = SimpleNamespace(scores={m: cross_validate(m, ctx.dataset, ctx.splits, seed=0) for m in ("zero_r", "j48")})
+    up = SimpleNamespace(scores={m: cross_validate(m, ctx.dataset, ctx.splits, seed=0) for m in ("zero_r", "j48")}, specs={})
     res = STAGE(ctx, SignificanceParams(models=["naive_bayes"]), baselines=up)
     rc = ReportContext(ctx.config, ctx.dataset, ctx.splits, {}, {"significance": res})
     return res, info(res, rc)

@@ -162,7 +162,7 @@ def test_picks_the_better_model_when_the_difference_is_large(ctx):
 
 def test_test_metrics_equal_a_hand_refit_and_post_decision_mcnemar(ctx):
     scores = {m: cross_validate(m, ctx.dataset, ctx.splits, seed=ctx.seed) for m in ("zero_r", "naive_bayes", "j48")}
-    sig = SIGNIFICANCE(ctx, SignificanceParams(), baselines=SimpleNamespace(scores=scores))
+    sig = SIGNIFICANCE(ctx, SignificanceParams(), baselines=SimpleNamespace(scores=scores, specs={}))
     res = STAGE(ctx, DecisionParams(rope={"accuracy": 1.0}, preference=("j48",)), significance=sig)
     assert res.chosen == "j48"
     ds, sp = ctx.dataset, ctx.splits
@@ -210,7 +210,7 @@ def test_tuned_choice_is_compared_with_its_default_after_the_decision(ctx):
 def test_without_a_test_set_reports_cv_only(tmp_path):
     ctx = make_toy_context(workdir=tmp_path)
     scores = {m: cross_validate(m, ctx.dataset, ctx.splits, seed=ctx.seed) for m in ("zero_r", "naive_bayes")}
-    sig = SIGNIFICANCE(ctx, SignificanceParams(), baselines=SimpleNamespace(scores=scores))
+    sig = SIGNIFICANCE(ctx, SignificanceParams(), baselines=SimpleNamespace(scores=scores, specs={}))
     res = STAGE(ctx, DecisionParams(), significance=sig)
     assert not res.has_test and res.test_metrics is None and res.post_decision is None
     assert any("no untouched test set" in n for n in res.notes)

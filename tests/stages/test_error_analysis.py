@@ -21,7 +21,8 @@ MODELS = ("zero_r", "naive_bayes", "j48")
 
 
 def _chain(ctx, params=None):
-    up = SimpleNamespace(scores={m: cross_validate(m, ctx.dataset, ctx.splits, seed=ctx.seed) for m in MODELS})
+    up = SimpleNamespace(scores={m: cross_validate(m, ctx.dataset, ctx.splits, seed=ctx.seed) for m in MODELS},
+                         specs={})
     sig = SIGNIFICANCE(ctx, SignificanceParams(), baselines=up)
     dec = DECISION(ctx, DecisionParams(), significance=sig)
     return sig, dec, STAGE(ctx, params or ErrorAnalysisParams(), decision=dec, significance=sig)

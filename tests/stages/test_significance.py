@@ -117,7 +117,7 @@ def test_needs_two_models_and_the_same_folds(ctx):
     with pytest.raises(UserError, match="at least 2 models"):
         STAGE(ctx, SignificanceParams(models=["j48"]))
     other = make_splits(SplitConfig(n_splits=2, n_repeats=1), ctx.dataset.y, seed=1)
-    bad = SimpleNamespace(scores={"j48": cross_validate("j48", ctx.dataset, other)})
+    bad = SimpleNamespace(scores={"j48": cross_validate("j48", ctx.dataset, other)}, specs={})
     with pytest.raises(UserError, match="same folds"):
         STAGE(ctx, SignificanceParams(models=["zero_r"]), baselines=bad)
 
@@ -138,7 +138,7 @@ def test_performance_six_models_10x10_on_13k_rows_reused(tmp_path):
     ctx = make_toy_context(ds, n_splits=10, n_repeats=10, workdir=tmp_path)
     rng = np.random.default_rng(0)
     up = SimpleNamespace(scores={f"m{i}": _synthetic_scores(f"m{i}", ctx.splits, ds.n_rows, 0.7 + 0.01 * i, rng)
-                                 for i in range(6)})
+                                 for i in range(6)}, specs={})
     t0 = time.perf_counter()
     res = STAGE(ctx, SignificanceParams(), baselines=up)
     elapsed = time.perf_counter() - t0

@@ -27,6 +27,13 @@ class ScoredModels(Protocol):
 
 
 @runtime_checkable
+class ScoredSpecs(ScoredModels, Protocol):
+    """Scored models with the spec each was scored with (label -> ModelSpec), e.g. baselines, tuning."""
+
+    specs: Mapping[str, Any]
+
+
+@runtime_checkable
 class FeatureSubsets(Protocol):
     """A result naming the feature subset each model family was selected with."""
 
@@ -34,9 +41,18 @@ class FeatureSubsets(Protocol):
 
 
 @runtime_checkable
-class ChosenModel(Protocol):
-    """A result naming one chosen model: its fitted estimator, features and spec."""
+class SubsetSearch(Protocol):
+    """A feature-subset search: every subset it evaluated, and the best one."""
 
+    subsets: tuple[tuple[str, ...], ...]
+    best: tuple[str, ...]
+
+
+@runtime_checkable
+class ChosenModel(Protocol):
+    """A result naming one chosen model: its label, fitted estimator, features and spec."""
+
+    chosen: str
     estimator: Any
     features: tuple[str, ...]
     spec: Any

@@ -11,7 +11,9 @@ from typing import Any
 
 import pandas as pd
 
+from workbench.engine.contracts import ChosenModel
 from workbench.report.model import ReportContext, Section, Table, Text
+from workbench.stages.wrapper_selection import WrapperResult
 
 MAX_VALUE_CHARS = 120
 
@@ -47,17 +49,17 @@ def _model_name(estimator: Any) -> str:
     return type(estimator).__name__
 
 
-def fitted_model_section(decision: Any, rc: ReportContext) -> Section | None:
-    """The panel, or None when the decision result holds no fitted estimator."""
-    estimator = getattr(decision, "estimator", None)
-    if estimator is None:
+def fitted_model_section(decision: ChosenModel | None, rc: ReportContext) -> Section | None:
+    """The panel, or None when there is no decision result or it holds no fitted estimator."""
+    if decision is None or decision.estimator is None:
         return None
-    chosen = getattr(decision, "chosen", None) or _model_name(estimator)
-    features = tuple(getattr(decision, "features", ()) or ())
+    estimator = decision.estimator
+    chosen = decision.chosen or _model_name(estimator)
+    features = tuple(decision.features or ())
     blocks: list = [Text(f"Chosen model: {chosen} = {_model_name(estimator)}, fitted on "
                          f"{len(features)} feature(s): {', '.join(features)}.", "verdict")]
-    wrapper = (rc.results or {}).get("wrapper_selection")
-    scorer = getattr(wrapper, "model", None)
+    wrapper: WrapperResult | None = (rc.results or {}).get("wrapper_selection")
+    scorer = wrapper.model if wrapper is not None else None
     if wrapper is not None and scorer and str(scorer) not in str(chosen):
         blocks.append(Text(f"The features were selected by a wrapper search scored with {scorer}; the decision then "
                            f"chose {chosen}. The subset is the best for {scorer}, not necessarily for {chosen}.",

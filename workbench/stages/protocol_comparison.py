@@ -223,13 +223,13 @@ def protocol_comparison(ctx: StageContext, params: ProtocolComparisonParams, *,
         raise ConfigError("stages.protocol_comparison: needs a classification study (its metric is accuracy)")
     models = list(params.models)
     if decision is not None and params.include_decision:
-        spec = getattr(decision, "spec", None)
-        feats = tuple(getattr(decision, "features", ()) or ())
+        spec = decision.spec
+        feats = tuple(decision.features or ())
         if spec is not None:
             same = any(m.model == spec and select_features(m, tuple(ds.features)) == (feats or tuple(ds.features))
                        for m in models)
             if not same:
-                models.append(ComparedModel(label=f"decision: {getattr(decision, 'chosen', spec.name)}",
+                models.append(ComparedModel(label=f"decision: {decision.chosen or spec.name}",
                                             model=spec, features=feats or None))
     honest = honest_splits(ctx, params)
     classes = tuple(ds.classes)

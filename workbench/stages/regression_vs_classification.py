@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import replace
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 import pandas as pd
@@ -63,6 +63,7 @@ from workbench.data.protocol_sets import (
     protocol_splits,
 )
 from workbench.data.splits import Splits
+from workbench.engine.contracts import SubsetSearch
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import ModelSpec, model_label
@@ -222,18 +223,10 @@ def _class_dataset(ds, params: RegressionVsClassificationParams):
 
 
 
-def _subsets(features, params, wrapper) -> list[tuple[str, ...]]:
+def _subsets(features, params, wrapper: SubsetSearch | None) -> list[tuple[str, ...]]:
     subsets: list[tuple[str, ...]] = []
-    if wrapper is not None:
-        for attr in ("subsets", "selected_subsets"):
-            found = getattr(wrapper, attr, None)
-            if found:
-                subsets = [tuple(s) for s in found]
-                break
-        if not subsets:
-            sel = getattr(wrapper, "selected", None) or getattr(wrapper, "selected_features", None)
-            if sel:
-                subsets = [tuple(sel)]
+    if wrapper is not None:  # every subset the wrapper evaluated
+        subsets = [tuple(s) for s in wrapper.subsets]
         subsets = [s for s in subsets if s and all(f in features for f in s)]
     if not subsets and len(features) <= params.ablation_max_features:
         subsets = [c for r in range(1, len(features) + 1) for c in itertools.combinations(features, r)]
@@ -250,7 +243,7 @@ def _subsets(features, params, wrapper) -> list[tuple[str, ...]]:
 
 @stage("regression_vs_classification", version=1, params=RegressionVsClassificationParams)
 def regression_vs_classification(ctx: StageContext, params: RegressionVsClassificationParams, *,
-                                 wrapper_selection: Any = None) -> RegressionVsClassificationResult:
+                                 wrapper_selection: SubsetSearch | None = None) -> RegressionVsClassificationResult:
     """GPR/SVR/KRR discretised vs classifiers under hold-out, repeated CV and leave-runs-out (paper 000)."""
     ds = _class_dataset(ctx.dataset, params)
     labels, edges, features = tuple(ds.classes), tuple(ds.class_edges), tuple(ds.features)

@@ -42,7 +42,7 @@ from pydantic import Field, field_validator, model_validator
 from sklearn.model_selection import RepeatedKFold, RepeatedStratifiedKFold, StratifiedGroupKFold
 
 from workbench.data.splits import Fold, Splits
-from workbench.engine.contracts import ScoredModels
+from workbench.engine.contracts import ScoredSpecs
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError, DataError
 from workbench.evaluation import (
@@ -211,12 +211,12 @@ def holdout_seed(ctx: Any, spec: ModelSpec) -> int:
     return ctx.seed_for("holdout", model_identity(spec))
 
 
-def _upstream_scores(upstream: Any, name: str) -> tuple[dict[str, FoldScores], dict[str, ModelSpec]]:
+def _upstream_scores(upstream: ScoredSpecs | None, name: str) -> tuple[dict[str, FoldScores], dict[str, ModelSpec]]:
     """Label -> FoldScores and label -> ModelSpec of an upstream result.
 
-    Reads ``upstream.scores`` (the inputs are typed :class:`~workbench.engine.contracts.ScoredModels`,
-    checked at validate). ModelSpecs come from ``upstream.specs`` when it is a mapping by label,
-    else from each FoldScores' own ``spec`` (the spec it was cross-validated with).
+    Reads ``upstream.scores`` and ``upstream.specs`` (the inputs are typed
+    :class:`~workbench.engine.contracts.ScoredSpecs`, checked at validate); a label missing from
+    ``specs`` takes its FoldScores' own ``spec`` (the spec it was cross-validated with).
     """
     if upstream is None:
         return {}, {}
@@ -226,8 +226,7 @@ def _upstream_scores(upstream: Any, name: str) -> tuple[dict[str, FoldScores], d
             f"stage 'significance': upstream '{name}' result has no 'scores' mapping (label -> FoldScores); "
             f"got {type(upstream).__name__}"
         )
-    specs = getattr(upstream, "specs", None)
-    specs = specs if isinstance(specs, Mapping) else {}
+    specs = upstream.specs
     return dict(scores), {k: specs.get(k, scores[k].spec) for k in scores}
 
 
@@ -342,8 +341,8 @@ def _reuse_wrapper_scores(scores: dict[str, FoldScores], specs: dict[str, ModelS
 
 
 @stage("significance", version=3, params=SignificanceParams)
-def significance(ctx: StageContext, params: SignificanceParams, *, baselines: ScoredModels | None = None,
-                 tuning: ScoredModels | None = None,
+def significance(ctx: StageContext, params: SignificanceParams, *, baselines: ScoredSpecs | None = None,
+                 tuning: ScoredSpecs | None = None,
                  wrapper_selection: WrapperResult | None = None) -> SignificanceResult:
     """Corrected resampled t-tests (Holm) with intervals, win/tie/loss, best group and 5x2cv F (no test set)."""
     ds, splits = ctx.dataset, ctx.splits

@@ -106,13 +106,12 @@ class TuningResult:
         return {f.tuned_scores.label: f.tuned_scores for f in self.families.values() if f.tuned_scores is not None}
 
 
-def _resolve_features(params: TuningParams, dataset, wrapper) -> tuple[tuple[str, ...], str]:
+def _resolve_features(params: TuningParams, dataset, wrapper: WrapperResult | None) -> tuple[tuple[str, ...], str]:
     available = tuple(dataset.features)
     if params.features is not None:
         chosen, source, key = tuple(params.features), "params", "stages.tuning.features"
-    elif params.use_selected_features and wrapper is not None and getattr(wrapper, "best", None) is not None:
-        best = wrapper.best
-        chosen = tuple(getattr(best, "features", best))
+    elif params.use_selected_features and wrapper is not None and wrapper.best is not None:
+        chosen = tuple(wrapper.best)
         source, key = "wrapper_selection", "wrapper_selection.best"
     else:
         return available, "dataset"
