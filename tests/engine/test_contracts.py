@@ -89,3 +89,17 @@ def test_the_built_in_stages_are_well_typed():
     from workbench.stages import REGISTRY
 
     check_contracts(list(REGISTRY), REGISTRY)
+
+
+def test_the_result_protocols_hold_for_the_results_that_feed_them():
+    from workbench.engine.contracts import ScoredSpecs, SubsetSearch
+    from workbench.stages.baselines import BaselinesResult
+    from workbench.stages.decision import DecisionResult
+    from workbench.stages.eda import EdaResult
+    from workbench.stages.tuning import TuningResult
+    from workbench.stages.wrapper_selection import WrapperResult
+
+    assert satisfies(BaselinesResult, ScoredSpecs) and satisfies(TuningResult, ScoredSpecs)
+    assert satisfies(DecisionResult, ChosenModel) and satisfies(WrapperResult, SubsetSearch)
+    assert not satisfies(EdaResult, ScoredSpecs) and not satisfies(EdaResult, SubsetSearch)
+    assert not satisfies(WrapperResult, ChosenModel)
