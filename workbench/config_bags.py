@@ -9,14 +9,11 @@ from __future__ import annotations
 import re
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, field_validator
+from pydantic import field_validator
+
+from workbench.data.spec_model import SpecModel as _Strict
 
 __all__ = ["BagStream", "LabelTopic"]
-
-
-class _Strict(BaseModel):
-    # The same rules as workbench.config.Strict: unknown keys are errors; instances are immutable.
-    model_config = ConfigDict(extra="forbid", frozen=True, protected_namespaces=())
 
 
 class BagStream(_Strict):

@@ -28,7 +28,7 @@ LAYERS: dict[str, int] = {
     # models and the simulators
     "estimators": 3, "selection": 3, "sim": 4,
     # schema, readers, features, labels, splits; the study file's schema
-    "data": 5, "config": 5, "config_bags": 5, "config_values": 5, "study_yaml": 5,
+    "data": 5, "config": 5, "config_bags": 5, "config_values": 5, "config_sources": 5, "study_yaml": 5,
     # the cross-validation loop and the model zoo shared by stages
     "evaluation": 6,
     # one file per stage
