@@ -155,7 +155,7 @@ def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str
     Returns None when the study has no decision stage; raises a UserError when it has one but no
     cached run.
     """
-    from workbench.deploy.artefact import export_decision
+    from workbench.deploy.decision_export import export_decision
     from workbench.errors import UserError
     from workbench.study import Study
 

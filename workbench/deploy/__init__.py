@@ -12,12 +12,12 @@ Imports point one way: schema <- model <- artefact; model <- fast_path <- online
 """
 
 from workbench.deploy.artefact import (
-    export_decision,
     export_model,
     file_sha256,
     load_model,
     read_manifest,
 )
+from workbench.deploy.decision_export import export_decision
 from workbench.deploy.fast_path import compile_row_predictor
 from workbench.deploy.model import DeployedModel
 from workbench.deploy.schema import ModelSchema

@@ -73,7 +73,6 @@ from workbench.engine.atomic import write_atomic
 from workbench.engine.fingerprint import library_versions
 from workbench.errors import ArtefactError
 from workbench.estimators.introspection import final_step, is_gp
-from workbench.evaluation.models import model_input
 
 FORMAT = "workbench-model"
 FORMAT_VERSION = 1
@@ -397,37 +396,3 @@ def load_model(path: str | Path, key_file: str | Path | None = None) -> Deployed
                             source=str(path)) from None
     check_agrees(manifest, estimator, str(path), kind=estimator_kind(estimator))
     return DeployedModel(estimator=estimator, manifest=manifest, source=str(path), file_sha256=digest)
-
-
-# --------------------------------------------------------------------------- from a study
-
-
-def export_decision(path: str | Path, decision: Any, dataset: Any, *, config: Any = None,
-                    key_file: str | Path | None = None) -> Path:
-    """Export the decision stage's chosen model (adapter over :class:`workbench.stages.decision.DecisionResult`).
-
-    Reads ``decision.estimator``, ``.features``, ``.spec``, ``.test_metrics`` / ``.cv_summary``;
-    classes, edges, task and fingerprint come from the study's ``dataset``, the feature recipe
-    from ``config.data.feature_recipe`` when the source declares one (a user's feature table has
-    none: the artefact then predicts feature tables only).
-    """
-    recipe = None
-    data = getattr(config, "data", None)
-    features = tuple(decision.features)
-    if model_input(decision.spec) != "features" and getattr(dataset, "windows", None) is not None:
-        # A raw-window model reads [features | window]: its window columns are named <channel>@<k>
-        # (workbench.deploy.window_stream reads the layout back); it has no variance recipe.
-        features = features + dataset.windows.names()
-    elif data is not None and data.feature_recipe is not None:  # the source declares its recipe
-        recipe = data.feature_recipe.to_dict()
-    metrics = {"cv": dict(getattr(decision, "cv_summary", {}) or {}),
-               "test": dict(decision.test_metrics) if getattr(decision, "test_metrics", None) else None,
-               "metric": getattr(decision, "metric", None), "chosen": getattr(decision, "chosen", None)}
-    return export_model(
-        path, estimator=decision.estimator, features=features,
-        classes=tuple(dataset.classes) if dataset.classes else None,
-        class_edges=tuple(dataset.class_edges) if dataset.class_edges else None,
-        recipe=recipe, task=dataset.task, metrics=metrics, data_fingerprint=dataset.fingerprint,
-        study=getattr(config, "name", None), spec=decision.spec, simulated=bool(getattr(dataset, "simulated", False)),
-        key_file=key_file,
-    )
