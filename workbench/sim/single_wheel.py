@@ -34,8 +34,6 @@ Raw columns (one row per 10 ms sample): see :data:`RAW_COLUMNS`.
 
 from __future__ import annotations
 
-import difflib
-from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -43,13 +41,19 @@ import pandas as pd
 from scipy import signal
 
 from workbench.errors import ConfigError
-from workbench.sim.schedules import SlipSchedule, random_schedule
+from workbench.sim.schedules import SlipSchedule
+from workbench.sim.single_wheel_options import (  # noqa: F401 - re-exported
+    FS_OUT,
+    RunConditions,
+    SimOptions,
+    draw_conditions,
+    make_options,
+)
+from workbench.sim.single_wheel_vibration import smooth_noise, vibrations
 from workbench.sim.terramechanics import (
     GRAVITY,
     ForceTable,
-    Soil,
     Wheel,
-    get_soil,
 )
 
 #: Raw column names and meaning (units).
@@ -69,149 +73,6 @@ RAW_COLUMNS: dict[str, str] = {
     "sinkage": "wheel sinkage below the undisturbed surface (displacement sensor), m",
 }
 
-FS_OUT = 100.0  # Hz, the testbed's logging rate (paper 000 sec. 4.1)
-
-
-@dataclass(frozen=True)
-class SimOptions:
-    """All simulator knobs. Pass any of them as keyword arguments to :func:`simulate_runs`."""
-
-    # testbed
-    duration: float = 13.3  # s per run (10 runs ~ 13,000 samples at 100 Hz, like paper 000's 13,193)
-    v_ref: float = 0.15  # m/s carriage speed (paper 000 sec. 4.1)
-    v_wheel_max: float = 0.6  # m/s max rim speed r*omega the wheel drive is commanded to
-    wheel_radius: float = 0.25
-    wheel_width: float = 0.40
-    grouser_count: int = 24
-    grouser_height: float = 0.0075
-    soil: str | Soil = "jlu_mars2"
-    load: float = 150.0  # N vertical load on the wheel (mean over runs)
-    # Calibration (issue #3): 46 N m (was 55). With the full bulldozing moment on the motor
-    # (excavation_torque_arm 1.0) a limit below ~50 N m saturated the drive before the pit face had
-    # stopped the carriage, and the wheel crept at ~55-80 % slip instead of embedding. With the
-    # smaller arm below, the pit face stops the carriage first and the wheel keeps digging at 100 %
-    # slip until the torque demand reaches this limit (the hard schedule still embeds). A stall torque
-    # far above the high-slip running torque (~30 N m) made the few embedded rows -- logged as
-    # *low* slip -- outliers that dominated torque's correlation with the class and its skewness.
-    torque_limit: float = 46.0  # N m motor torque limit (mean over runs)
-    carriage_pull: float = 10.0  # N max force the carriage drive can pull the wheel with (mean)
-    carriage_mass: float = 40.0  # kg
-    wheel_inertia: float = 0.5  # kg m^2 reflected through the gearbox
-    # excavation / embedding
-    excavation_slip: float = 0.6  # slip ratio above which the wheel excavates
-    excavation_rate: float = 0.05  # m of dig per m of slipping rim travel at full excess slip
-    refill_length: float = 0.1  # m of forward travel to climb out of the pit (e-folding)
-    # Calibration (issue #3): 0.3 (was 1.0). Bulldozing (Bekker/Wong) is a resistance to *translation*:
-    # the passive pressure of the pit face acts on the wheel's front and opposes the drawbar pull in
-    # full; only the soil the grousers drag up and over the face loads the motor, a fraction of the
-    # face force at the rim.
-    excavation_torque_arm: float = 0.3  # fraction of r at which the soil face resists rotation
-    stall_hold: float = 2.0  # s the operator lets a stalled wheel sit before stopping the run (calibrated)
-    # vibration model
-    ripple_amplitude: tuple[float, float] = (0.004, 0.012)  # m, uniform range per run
-    ripple_wavelength: tuple[float, float] = (0.25, 0.5)  # m
-    # Calibration (issue #3): 0.5 (was 1.0). The loose ripple crests are partly compacted and pushed
-    # aside rather than climbed, so the wheel carries about half the slope load W dh/dx.
-    ripple_compaction: float = 0.5  # fraction of the ripple-slope load W dh/dx the wheel must overcome
-    # Calibration (issue #3): (0.05, 0.2) (was (0.05, 0.15)) and modulation 0.2 (was 0.3). The bin is
-    # loosened and levelled before each run, so the soil the grousers meet varies less along the bin;
-    # a fully spinning wheel throws soil out of the grouser spaces and bumps a little harder.
-    grouser_bump: tuple[float, float] = (0.05, 0.2)  # rim bump height / grouser height at s=0 and s=1
-    bump_modulation: float = 0.2  # lognormal sigma of the slowly varying grouser engagement
-    roughness_amplitude: float = 0.0005  # m rms of the broadband bin-surface roughness (along x)
-    roughness_wavelength: float = 0.05  # m, shortest roughness wavelength (spatial low-pass)
-    # Calibration (issue #3): 0.3 (was 0.6). The carriage runs on rails and is stiff longitudinally: a
-    # grouser's push-off moves the mount less than its vertical bump (paper 001 ranks accel-x last).
-    grouser_push: float = 0.3  # horizontal / vertical rim-bump ratio (grouser push-off, quadrature)
-    pitch_arm: float = 0.6  # m, wheel-mount arm: pitch = wheel-centre height / arm
-    # Calibration (issue #3): 5000 (was 2500), a stiffer mount: the torque-ripple pitching then no
-    # longer swamps the pitch rate from the wheel-centre motion (heavy-tailed gyro-y variance).
-    mount_torsion: float = 5000.0  # N m / rad, mount compliance to motor reaction torque
-    torque_ripple: tuple[float, float] = (0.03, 0.08)  # torque ripple fraction at s=0 and s=1 (calibrated)
-    # Calibration (issue #3): 0.35 m/s^2, sigma 0.7 (was off). The cable/pulley tow shakes the carriage
-    # at a level that differs from run to run (paper 001 sec. II: pulley rates, loading).
-    tow_vibration: float = 0.35  # m/s^2 rms longitudinal carriage-drive vibration (median over runs)
-    tow_vibration_sd: float = 0.7  # lognormal sigma of that level across runs
-    # sensors
-    accel_noise: float = 0.1  # m/s^2 white noise per sample
-    gyro_noise: float = 0.01  # rad/s per sample
-    torque_full_scale: float = 100.0  # N m
-    # Calibration (issue #3): 1 % of full scale (was 0.4 %): strain-gauge amplifier and motor-commutation
-    # noise of a 100 N m transducer sampled at 100 Hz; the instantaneous |T| feature sees it in full.
-    torque_noise_fraction: float = 0.01  # of full scale
-    accel_bias: float = 0.05  # m/s^2 per-run bias sd
-    gyro_bias: float = 0.003  # rad/s per-run bias sd
-    wheel_counts_per_rev: int = 204_800  # motor encoder x gearbox
-    carriage_count_m: float = 1e-5  # m per pulley-encoder count
-    pulley_jitter: float = 0.02  # m/s sd of cable-stretch velocity seen by the pulley encoder (~2 Hz)
-    still_speed: float = 0.005  # m/s: below this for both rim and carriage, slip is logged as 0
-    sinkage_noise: float = 0.0005  # m
-    # run-to-run variability
-    # Calibration: 0.05 (was 0.2, then 0.1): the carriage ballast is set per experiment series, a wider
-    # spread made the run-to-run torque level swamp its slip dependence (paper 001 ranks torque first).
-    load_sd: float = 0.05  # relative
-    soil_sd: float = 0.1  # lognormal sigma on kc, kphi, c, K
-    phi_sd: float = 1.0  # degrees
-    torque_limit_sd: float = 0.05  # relative
-    p_hard: float = 0.3  # probability a run ends with an embedding attempt
-    # Operator's choice of dwell levels per slip band (low, moderate, high), see random_schedule.
-    # Calibration (issue #3): (0.6, 0.15, 0.25) (random_schedule's own default is (0.5, 0.2, 0.3)):
-    # the share of low-slip time that gives paper 001's class balance (ZeroR 45.5 %).
-    schedule_weights: tuple[float, float, float] = (0.6, 0.15, 0.25)
-    # integration
-    fs_sim: float = 1000.0  # Hz; decimated by fs_sim / 100
-
-
-def make_options(**options) -> SimOptions:
-    """Build :class:`SimOptions`, rejecting unknown keys with the closest valid name."""
-    valid = {f.name for f in fields(SimOptions)}
-    for key in options:
-        if key not in valid:
-            close = difflib.get_close_matches(key, sorted(valid), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ConfigError(f"unknown simulator option {key!r}{hint}", location="simulate_runs")
-    opts = replace(SimOptions(), **options)
-    ratio = opts.fs_sim / FS_OUT
-    if abs(ratio - round(ratio)) > 1e-9 or ratio < 2:
-        raise ConfigError(f"fs_sim must be an integer multiple (>= 2) of {FS_OUT} Hz, got {opts.fs_sim}",
-                          location="fs_sim")
-    return opts
-
-
-@dataclass(frozen=True)
-class RunConditions:
-    """The per-run draw of experiment conditions (load, soil, ripples, limits)."""
-
-    load: float
-    soil: Soil
-    torque_limit: float
-    carriage_pull: float
-    ripple_amplitude: float
-    ripple_wavelength: float
-    ripple_phase: float
-    schedule: SlipSchedule
-    tow_vibration: float = 0.0
-
-
-def draw_conditions(rng: np.random.Generator, opts: SimOptions, schedule: SlipSchedule | None = None) -> RunConditions:
-    """Draw one run's conditions: load, soil parameters, ripple geometry, drive limits, schedule."""
-    base = get_soil(opts.soil)
-    ln = rng.lognormal(0.0, opts.soil_sd, size=4)
-    soil = replace(base, kc=base.kc * ln[0], kphi=base.kphi * ln[1], c=base.c * ln[2], K=base.K * ln[3],
-                   phi_deg=base.phi_deg + rng.normal(0.0, opts.phi_sd))
-    return RunConditions(
-        load=opts.load * (1.0 + opts.load_sd * rng.standard_normal()),
-        soil=soil,
-        torque_limit=opts.torque_limit * (1.0 + opts.torque_limit_sd * rng.standard_normal()),
-        carriage_pull=opts.carriage_pull * rng.uniform(0.5, 1.5),
-        ripple_amplitude=rng.uniform(*opts.ripple_amplitude),
-        ripple_wavelength=rng.uniform(*opts.ripple_wavelength),
-        ripple_phase=rng.uniform(0, 2 * np.pi),
-        schedule=schedule if schedule is not None else random_schedule(rng, opts.duration, p_hard=opts.p_hard,
-                                                                         class_weights=opts.schedule_weights),
-        # Drawn last so the draws above (and hence load, soil and schedule) keep their streams.
-        tow_vibration=opts.tow_vibration * float(rng.lognormal(0.0, opts.tow_vibration_sd)),
-    )
 
 
 def _integrate(cond: RunConditions, wheel: Wheel, table: ForceTable, opts: SimOptions) -> dict[str, np.ndarray]:
@@ -345,85 +206,6 @@ def _integrate(cond: RunConditions, wheel: Wheel, table: ForceTable, opts: SimOp
             "torque": out_T[sl], "dp": out_dp[sl], "s_cmd": s_cmd[sl]}
 
 
-def _smooth_noise(rng: np.random.Generator, n: int, fs: float, cutoff: float) -> np.ndarray:
-    """Unit-variance Gaussian noise low-passed at ``cutoff`` Hz (2nd-order Butterworth)."""
-    b, a = signal.butter(2, cutoff / (fs / 2))
-    x = signal.lfilter(b, a, rng.standard_normal(n + int(fs)))[int(fs):]
-    return x / (x.std() + 1e-12)
-
-
-def _spatial_noise(rng: np.random.Generator, x: np.ndarray, wavelength: float) -> np.ndarray:
-    """Unit-variance Gaussian surface profile along the travelled distance ``x`` (m).
-
-    White noise on a grid of ``wavelength / 20`` spacing, low-passed at a spatial cut-off of
-    ``1 / wavelength`` cycles per metre (2nd-order Butterworth), read off at ``x`` by linear
-    interpolation.
-    """
-    step = wavelength / 20.0
-    n_grid = int(np.ceil((float(x[-1]) if len(x) else 0.0) / step)) + 2
-    profile = _smooth_noise(rng, n_grid, 1.0 / step, 1.0 / wavelength)
-    return np.interp(x, np.arange(n_grid) * step, profile)
-
-
-def _vibrations(st: dict[str, np.ndarray], cond: RunConditions, wheel: Wheel, opts: SimOptions,
-                rng: np.random.Generator) -> dict[str, np.ndarray]:
-    """Physical (noise-free) sensor signals at ``fs_sim`` from the state histories."""
-    fs = opts.fs_sim
-    dt = 1.0 / fs
-    n = len(st["t"])
-    x = np.cumsum(st["v"]) * dt  # carriage position
-    theta_w = np.cumsum(st["omega"]) * dt  # wheel angle
-    psi = wheel.grouser_count * theta_w  # grouser phase
-    s = st["slip"]
-    # Ripples: sinusoidal bin surface plus a little broadband roughness (both in metres).
-    k_r = 2 * np.pi / cond.ripple_wavelength
-    terrain = cond.ripple_amplitude * np.sin(k_r * x + cond.ripple_phase)
-    # Roughness is a property of the bin surface, i.e. a function of carriage *position*: the wheel
-    # rolls over it, so its temporal frequency scales with the carriage speed and a stopped carriage
-    # feels none. (A time-domain roughness would put a slip-independent broadband floor under the
-    # vertical acceleration and the pitch rate, which the testbed cannot produce.)
-    roughness = opts.roughness_amplitude * _spatial_noise(rng, x, opts.roughness_wavelength)
-    # Grouser engagement: slipping grousers shear and throw soil instead of biting cleanly, so the
-    # rim bump grows with slip; a slowly varying lognormal factor stands for soil heterogeneity.
-    g0, g1 = opts.grouser_bump
-    engage = np.exp(opts.bump_modulation * _smooth_noise(rng, n, fs, 0.7))
-    bump_amp = wheel.grouser_height * (g0 + (g1 - g0) * s) * engage
-    bump = bump_amp * 0.5 * (1.0 - np.cos(psi))
-    centre = terrain + roughness - st["sinkage"] + bump  # wheel-centre height
-    vel_z = np.gradient(centre, dt)
-    acc_z = np.gradient(vel_z, dt)
-    # Horizontal: carriage acceleration, gravity through the mount pitch, grouser push-off in quadrature.
-    pitch = centre / opts.pitch_arm
-    r0, r1 = opts.torque_ripple
-    # Torque ripple comes from grousers entering and leaving the soil as the wheel turns; a wheel
-    # that does not turn sees a static soil reaction, so the ripple fades out below ~0.2 rad/s
-    # (otherwise a stalled wheel would log a frozen ripple offset instead of its stall torque).
-    turning = np.tanh(st["omega"] / 0.2)
-    ripple_T = st["torque"] * (r0 + (r1 - r0) * s) * engage * turning * np.sin(psi + 0.7)
-    pitch = pitch + (st["torque"] + ripple_T) / opts.mount_torsion
-    acc_carriage = np.gradient(st["v"], dt)
-    bump_x = opts.grouser_push * bump_amp * np.sin(psi)
-    # Carriage drive: the cable/pulley tow (paper 001 sec. II: runs differ in pulley rates and
-    # loading) shakes the carriage longitudinally, 5-20 Hz, at a level set per run and only while
-    # it moves. It carries no slip information and dilutes the accel-x variance feature.
-    towing = np.clip(st["v"] / opts.v_ref, 0.0, 1.0)
-    b_tow, a_tow = signal.butter(2, [5.0 / (fs / 2), 20.0 / (fs / 2)], btype="band")
-    tow = signal.lfilter(b_tow, a_tow, rng.standard_normal(n))
-    tow *= cond.tow_vibration / (tow.std() + 1e-12) * towing
-    acc_x = acc_carriage + np.gradient(np.gradient(bump_x, dt), dt) + GRAVITY * np.sin(pitch) + tow
-    # Lateral: grouser impacts couple weakly sideways (wheel flex), with its own modulation.
-    lat = 0.25 * bump_amp * np.exp(0.5 * _smooth_noise(rng, n, fs, 0.5)) * np.sin(psi + 1.9)
-    acc_y = np.gradient(np.gradient(lat, dt), dt)
-    gyro_y = np.gradient(pitch, dt)
-    gyro_x = np.gradient(lat, dt) / 0.3
-    gyro_z = 0.1 * gyro_x
-    # The drive is current limited: the ripple rides on the motor torque only up to the limit (a
-    # saturated drive cannot follow the grouser load fluctuations, the wheel speed does instead).
-    torque = np.clip(st["torque"] + ripple_T, -cond.torque_limit, cond.torque_limit)
-    return {"torque": torque, "accel_x": acc_x, "accel_y": acc_y,
-            "accel_z": GRAVITY + acc_z, "gyro_x": gyro_x, "gyro_y": gyro_y, "gyro_z": gyro_z}
-
-
 def simulate_run(seed: np.random.SeedSequence | int, run: int = 0, *, schedule: SlipSchedule | None = None,
                  **options) -> pd.DataFrame:
     """Simulate one testbed run and return its raw 100 Hz table (columns :data:`RAW_COLUMNS`).
@@ -447,7 +229,7 @@ def simulate_run(seed: np.random.SeedSequence | int, run: int = 0, *, schedule: 
                   grouser_height=opts.grouser_height)
     table = ForceTable.build(wheel, cond.soil, max_load=max(600.0, 2 * cond.load))
     st = _integrate(cond, wheel, table, opts)
-    sig = _vibrations(st, cond, wheel, opts, rng)
+    sig = vibrations(st, cond, wheel, opts, rng)
 
     q = int(round(opts.fs_sim / FS_OUT))
     n_out = len(st["t"]) // q
@@ -474,7 +256,7 @@ def simulate_run(seed: np.random.SeedSequence | int, run: int = 0, *, schedule: 
     # The pulley encoder sees the carriage through an elastic cable: stretch adds a band-limited
     # velocity error, which is why logged slip is noisier than the slip the soil experiences.
     moving = np.clip(st["v"] / opts.v_ref, 0.0, 1.0)
-    v_pulley = st["v"] + opts.pulley_jitter * moving * _smooth_noise(rng, len(st["v"]), opts.fs_sim, 2.0)
+    v_pulley = st["v"] + opts.pulley_jitter * moving * smooth_noise(rng, len(st["v"]), opts.fs_sim, 2.0)
     x = np.cumsum(v_pulley) * dt
     cnt_w = np.floor(theta[idx] * opts.wheel_counts_per_rev / (2 * np.pi) + rng.uniform())
     cnt_x = np.floor(x[idx] / opts.carriage_count_m + rng.uniform())
