@@ -19,9 +19,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-import numpy as np
 import pandas as pd
 
+from workbench.data.class_labels import class_order_of, drop_other_classes, target_labels
 from workbench.data.readers import RawTable, read_any
 from workbench.data.validation import (
     check_finite,
@@ -111,23 +111,6 @@ def _require_columns(wanted: Sequence[str], available: Sequence[str], *, what: s
 
 # --------------------------------------------------------------------------------------------
 # public API
-
-
-def _natural_order(labels: Sequence[str]) -> list[str]:
-    """Numeric labels by value ("2" before "10"), otherwise lexicographic."""
-    try:
-        return sorted(labels, key=float)
-    except ValueError:
-        return sorted(labels)
-
-
-def _labels(series: pd.Series) -> np.ndarray:
-    """Target values as str labels (integers without a trailing '.0' only if stored as integers)."""
-    if pd.api.types.is_integer_dtype(series.dtype) or pd.api.types.is_bool_dtype(series.dtype):
-        return np.asarray([str(v) for v in series.tolist()], dtype=object)
-    if pd.api.types.is_float_dtype(series.dtype):
-        return np.asarray([repr(float(v)) for v in series.tolist()], dtype=object)
-    return np.asarray([str(v) for v in series.astype(object).tolist()], dtype=object)
 
 
 def _fingerprint(frame: pd.DataFrame, features: Sequence[str], target: str,
@@ -263,10 +246,10 @@ def load_table(
     classes: tuple[str, ...] | None = None
     n_dropped = 0
     if task == "classification":
-        labels = _labels(target_raw)
+        labels = target_labels(target_raw)
         if class_order is not None and other_classes == "drop":
-            frame, labels, n_dropped = _drop_other_classes(frame, labels, class_order, target, notes)
-        classes = _class_order(labels, raw, target, class_order, source, notes)
+            frame, labels, n_dropped = drop_other_classes(frame, labels, class_order, target, notes)
+        classes = class_order_of(labels, raw, target, class_order, source, notes)
         frame[target] = pd.Categorical(labels, categories=list(classes))
         counts = pd.Series(labels).value_counts()
         if len(classes) < 2:
@@ -303,50 +286,6 @@ def load_table(
         fingerprint=_fingerprint(frame, features, target, classes),
         warnings=notes,
     )
-
-
-def _drop_other_classes(frame: pd.DataFrame, labels: np.ndarray, class_order: Sequence[str], target: str,
-                        notes: list[str]) -> tuple[pd.DataFrame, np.ndarray, int]:
-    """Remove the rows whose label is not in ``class_order``; one note counts them per label."""
-    wanted = {str(c) for c in class_order}
-    keep = np.asarray([lab in wanted for lab in labels], dtype=bool)
-    n_dropped = int(np.count_nonzero(~keep))
-    if n_dropped:
-        removed = pd.Series(labels[~keep]).value_counts()
-        listed = ", ".join(f"{lab!r} {int(n)}" for lab, n in removed.items())
-        notes.append(f"data.classes keeps {len(wanted)} classes: removed {n_dropped} of {len(labels)} rows "
-                     f"of other classes in column {target!r} ({listed})")
-    return frame.loc[keep], labels[keep], n_dropped
-
-
-def _class_order(labels: np.ndarray, raw: RawTable, target: str, class_order: Sequence[str] | None,
-                 source: str, notes: list[str]) -> tuple[str, ...]:
-    present = pd.unique(labels)
-    if class_order is not None:
-        declared = [str(c) for c in class_order]
-        origin = "class_order"
-        dup = next((c for i, c in enumerate(declared) if c in declared[:i]), None)
-        if dup is not None:
-            raise DataError(f"class_order lists {dup!r} twice", source=source, location=f"column {target!r}")
-    elif target in raw.nominal:
-        declared = list(raw.nominal[target])
-        origin = "the declared nominal values"
-    else:
-        return tuple(_natural_order([str(c) for c in present]))
-    allowed = set(declared)
-    unknown = np.asarray([lab not in allowed for lab in labels])
-    if unknown.any():
-        i = int(np.flatnonzero(unknown)[0])
-        raise DataError(
-            f"label {labels[i]!r} is not in {origin} ({', '.join(map(repr, declared))})",
-            source=source, location=f"column {target!r}, {raw.locate(i)}",
-        )
-    seen = set(present)
-    absent = [c for c in declared if c not in seen]
-    if absent:
-        notes.append(f"class{'es' if len(absent) > 1 else ''} {', '.join(map(repr, absent))} from {origin} "
-                     "have no rows; left out of the classes")
-    return tuple(c for c in declared if c in seen)
 
 
 def read_raw_table(path: str | Path, *, columns: Sequence[str] | None = None, time: str | None = None,
