@@ -26,7 +26,6 @@ import numpy as np
 import pandas as pd
 
 from workbench.data.features import build_feature_table
-from workbench.data.labels import LabelSpec
 from workbench.data.recipe import FeatureRecipe
 from workbench.data.validation import closest_names, describe_columns
 from workbench.deploy.schema import ModelSchema
@@ -92,13 +91,6 @@ class DeployedModel:
         """How raw streams become the model's features (None: the model reads feature tables only)."""
         r = self.manifest.get("recipe")
         return FeatureRecipe.from_dict(r) if r else None
-
-    @property
-    def labels(self) -> LabelSpec | None:
-        """The label spec by which a slip estimate gets a class (None without class edges)."""
-        if self.class_edges is None or self.classes is None:
-            return None
-        return LabelSpec(edges=self.class_edges, names=tuple(self.classes))
 
     @property
     def metrics(self) -> dict:
