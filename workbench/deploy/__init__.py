@@ -6,7 +6,9 @@
 - :mod:`~workbench.deploy.artefact`: the ``.wbm`` model file (``export_model`` / ``load_model``);
 - :mod:`~workbench.deploy.fast_path`: the per-sample path (:func:`compile_row_predictor`);
 - :mod:`~workbench.deploy.online`: :class:`OnlineSlipEstimator`, the streaming estimator;
-- ``commands``, ``window_stream``, ``onnx_export``, ``seal``: the CLI side.
+- ``commands``, ``window_stream``, ``onnx_export``, ``seal``: the CLI side;
+- :mod:`~workbench.deploy.decision_export`: ``export_decision``, a study's chosen model as a model
+  file (imported by the CLI only, so the runtime side does not load the stages).
 
 Imports point one way: schema <- model <- artefact; model <- fast_path <- online.
 """
@@ -17,7 +19,6 @@ from workbench.deploy.artefact import (
     load_model,
     read_manifest,
 )
-from workbench.deploy.decision_export import export_decision
 from workbench.deploy.fast_path import compile_row_predictor
 from workbench.deploy.model import DeployedModel
 from workbench.deploy.schema import ModelSchema
@@ -27,7 +28,6 @@ __all__ = [
     "DeployedModel",
     "ModelSchema",
     "compile_row_predictor",
-    "export_decision",
     "export_model",
     "file_sha256",
     "gaussian_class_probabilities",
