@@ -156,3 +156,25 @@ def test_speed_13k_rows_10x10(tmp_path):
     res = STAGE(ctx, WrapperSelectionParams(use_filter=False))
     assert len(res.subsets) == 15 and res.n_fits == 1500
     assert time.perf_counter() - t0 < 120  # ~40 s on 2 idle cores; generous for loaded CI machines
+
+
+def test_naive_bayes_closed_form_equals_direct_cross_validate(tmp_path):
+    """The NB wrapper scores subsets without fitting (selection.naive_bayes_subsets): same FoldScores as fits."""
+    rng = np.random.default_rng(11)
+    n = 300
+    cols = {f"x{i:02d}": rng.normal(size=n) * (10.0 ** rng.integers(-2, 3)) for i in range(12)}
+    s = cols["x02"] / np.std(cols["x02"]) + cols["x09"] / np.std(cols["x09"])
+    y = np.where(s < -0.6, "low", np.where(s < 0.6, "moderate", "high")).astype(object)
+    frame = pd.DataFrame({**cols, "y": y})
+    ds = Dataset(frame=frame, features=tuple(cols), target="y", task="classification",
+                 fingerprint=hash_frame(frame), source="test", classes=("low", "moderate", "high"))
+    ctx = make_toy_context(ds, workdir=tmp_path, n_splits=3, n_repeats=2)
+    res = STAGE(ctx, WrapperSelectionParams(model="naive_bayes", use_filter=False, sffs_max_features=4))
+    assert res.search == "sffs" and len(res.subsets) > 30
+    for subset in res.subsets[:: max(1, len(res.subsets) // 15)] + (res.best,):
+        direct = cross_validate("naive_bayes", ctx.dataset, ctx.splits, seed=ctx.seed, features=subset)
+        for m, v in direct.metrics.items():
+            np.testing.assert_array_equal(res.scores[subset].metrics[m], v)
+    np.testing.assert_array_equal(
+        res.scores[res.best].oof, cross_validate("naive_bayes", ctx.dataset, ctx.splits, seed=ctx.seed,
+                                                 features=res.best).oof)

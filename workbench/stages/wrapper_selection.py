@@ -42,7 +42,8 @@ from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import FoldScores, ModelSpec, build_model, cross_validate, model_label
 from workbench.evaluation.cross_validation import fold_seed
-from workbench.evaluation.models import model_identity
+from workbench.evaluation.models import model_identity, model_input
+from workbench.selection.naive_bayes_subsets import GaussianNBSubsets
 from workbench.stages.context import StageContext
 from workbench.stages.filter_selection import FilterResult
 from workbench.stats import HIGHER_IS_BETTER, TTestResult, corrected_ttest
@@ -190,6 +191,12 @@ class _Replay:
         return list(self.outputs)
 
 
+def _closed_form_nb(spec: ModelSpec) -> bool:
+    """Whether ``spec`` is a plain Gaussian NB (on every training row) that :class:`GaussianNBSubsets` reproduces."""
+    return (spec.name == "naive_bayes" and spec.max_train_rows is None and set(spec.params) <= {"var_smoothing"}
+            and model_input(spec) == "features")
+
+
 #: The workbench's own classifiers: their tie-breaks may depend on the label values, so they get
 #: the labels themselves rather than integer codes.
 _OWN_ESTIMATORS = ("zero_r", "one_r")
@@ -222,12 +229,35 @@ class _Evaluator:
         self.seeds = [fold_seed(ctx.seed, model_identity(spec), i) for i in range(len(ctx.splits.folds))]
         self.cache: dict[tuple[str, ...], FoldScores] = {}
         self.n_fits = 0
+        self.nb = None
+        if _closed_form_nb(spec):
+            # Gaussian NB's subset scores follow from per-fold, per-column class statistics: no
+            # fit per subset (workbench.selection.naive_bayes_subsets; same predictions).
+            self.nb = GaussianNBSubsets(self.X, self.y_fit, [(f.train, f.test) for f in ctx.splits.folds],
+                                        var_smoothing=spec.params.get("var_smoothing", 1e-9))
+
+    def _closed_form(self, todo: list[tuple[str, ...]]) -> list[list]:
+        col = {f: j for j, f in enumerate(self.candidates)}
+        outputs = []
+        for subset in todo:
+            cols = [col[f] for f in subset]
+            per_fold = []
+            for i in range(len(self.ctx.splits.folds)):
+                t0 = time.perf_counter()
+                pred = self.nb.predict(i, cols)
+                per_fold.append((self.decode[pred] if self.decode is not None else pred, 0.0,
+                                 time.perf_counter() - t0))
+            outputs.append(per_fold)
+        return outputs
 
     def evaluate(self, subsets: list[tuple[str, ...]]) -> None:
         todo = list(dict.fromkeys(s for s in subsets if s not in self.cache))
         if not todo:
             return
         ctx, folds = self.ctx, self.ctx.splits.folds
+        if self.nb is not None:
+            self._score(todo, self._closed_form(todo))
+            return
         col = {f: j for j, f in enumerate(self.candidates)}
         n_target = 4 * max(1, int(getattr(ctx.executor, "n_workers", 1)))
         n_fold_chunks = min(len(folds), n_target)
@@ -253,6 +283,10 @@ class _Evaluator:
             for s, per_fold in zip(sc, res, strict=True):
                 for i, o in zip(fc, per_fold, strict=True):
                     outputs[s][i] = o
+        self._score(todo, outputs)
+
+    def _score(self, todo: list[tuple[str, ...]], outputs: list[list]) -> None:
+        ctx, folds = self.ctx, self.ctx.splits.folds
         for s, subset in enumerate(todo):
             self.cache[subset] = cross_validate(
                 self.spec, ctx.dataset, ctx.splits, executor=_Replay(outputs[s], self.seeds),
