@@ -115,6 +115,23 @@ def manifest_stages(home: Path, study: str) -> dict:
             "stages": {s["name"]: {"seconds": s["seconds"], "cache_hit": s["cache_hit"]} for s in m.get("stages", [])}}
 
 
+#: Issue #17's budget: the nested estimate may cost at most half of the rest of its study (the study
+#: with it at most 1.5x the study without it), measured in the same cold run.
+NESTED_RATIO_BUDGET = 0.5
+
+
+def nested_ratio(rec: dict) -> dict | None:
+    """``nested_estimate`` seconds over the seconds of every other stage of the same run (None without it)."""
+    stages = rec.get("stages") or {}
+    if "nested_estimate" not in stages:
+        return None
+    nested = float(stages["nested_estimate"]["seconds"])
+    rest = sum(float(v["seconds"]) for k, v in stages.items() if k != "nested_estimate")
+    ratio = nested / rest if rest > 0 else float("inf")
+    return {"nested_s": round(nested, 2), "rest_s": round(rest, 2), "ratio": round(ratio, 3),
+            "budget": NESTED_RATIO_BUDGET, "within_budget": bool(ratio <= NESTED_RATIO_BUDGET)}
+
+
 def study_name(path: Path) -> str:
     import yaml
 
@@ -145,6 +162,8 @@ def main(argv: list[str] | None = None) -> dict:
             print(f"cold: run-all {' '.join(rel)} (fresh WORKBENCH_HOME={home}) ...", flush=True)
             phases["cold"] = run_cli(["run-all", *rel, "--out", str(reports)], env)
             phases["cold"]["studies"] = {names[p]: manifest_stages(home, names[p]) for p in studies}
+            for rec in phases["cold"]["studies"].values():
+                rec["nested_ratio"] = nested_ratio(rec)
         print("warm: run-all again ...", flush=True)
         phases["warm"] = run_cli(["run-all", *rel, "--out", str(reports)], env)
         phases["warm"]["studies"] = {names[p]: manifest_stages(home, names[p]) for p in studies}
@@ -185,6 +204,13 @@ def main(argv: list[str] | None = None) -> dict:
             stages = rec.get("stages", {})
             cells = "  ".join(f"{s} {v['seconds']:.1f}{'' if not v['cache_hit'] else '(hit)'}" for s, v in stages.items())
             print(f"  {study:<30} total {rec.get('total_seconds') or 0:7.1f}  {cells}")
+    if "cold" in phases:
+        print(f"\nnested_estimate / rest of the study (cold; issue #17 budget <= {NESTED_RATIO_BUDGET}):")
+        for study, rec in phases["cold"]["studies"].items():
+            r = rec.get("nested_ratio")
+            if r is not None:
+                print(f"  {study:<30} nested {r['nested_s']:7.1f} s / rest {r['rest_s']:7.1f} s = {r['ratio']:.2f}"
+                      f"  {'ok' if r['within_budget'] else 'OVER'}")
     print(f"load average at end {os.getloadavg()[0]:.2f} on {os.cpu_count()} cpus; wrote {args.out}")
     return report
 
