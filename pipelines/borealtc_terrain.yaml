@@ -63,9 +63,10 @@ stages:
   decision: {}
   error_analysis: {}
   nested_estimate:             # the honest headline: the whole chain re-run in 5 outer folds of whole runs
-    group: run                 # (inner: 5 grouped folds, as the study's own 5 x 1)
-    max_trials: 10             # lighter inner protocol (the report says so): 10 Optuna trials and
-    wrapper_max_features: 6    # SFFS up to 6 features inside each outer fold
+    group: run
+    inner_splits: 3            # lighter inner protocol (the report says so): 3 grouped inner folds (the
+    max_trials: 5              # study's own: 5 x 1), 5 Optuna trials (the study's: 20) and SFFS up to
+    wrapper_max_features: 6    # 6 features (the study's: 12) inside each outer fold
   protocol_comparison:          # the same models under the published folds and grouped-by-run folds
     honest: group_kfold
     group: run

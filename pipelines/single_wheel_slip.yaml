@@ -35,6 +35,9 @@ stages:
   significance: {metric: accuracy}
   decision: {}
   error_analysis: {}
-  nested_estimate: {}          # the honest headline: the whole chain re-run in 5 grouped outer folds
+  nested_estimate:             # the honest headline: the whole chain re-run in 5 grouped outer folds
+    inner_splits: 3            # lighter inner protocol (the report says so): 3 x 1 grouped inner folds
+    inner_repeats: 1           # (the study's own: 3 x 10) and Optuna capped at 10 trials (the study's: 100);
+    max_trials: 10             # every choosing step still runs inside every outer fold
 report:
   title: "Single-wheel slip: model selection (paper 001 procedure, simulated data)"
