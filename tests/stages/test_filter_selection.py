@@ -86,3 +86,14 @@ def test_regression_study(tmp_path):
     r = abs(np.corrcoef(frame["a"].to_numpy()[pool], frame["slip"].to_numpy()[pool])[0, 1])
     assert res.wide.loc["a", "pearson_score"] == pytest.approx(r)
     assert res.rankings["mutual_info"]["feature"].tolist() == ["a", "b"]
+
+
+def test_statistics_on_two_workers_equal_serial(tmp_path):
+    """The statistics run side by side on the executor: the same tables as one after another."""
+    ds = _known_relevance()
+    serial = STAGE(make_toy_context(ds, workdir=tmp_path / "a", n_jobs=1), FilterSelectionParams())
+    pooled = STAGE(make_toy_context(ds, workdir=tmp_path / "b", n_jobs=2), FilterSelectionParams())
+    pd.testing.assert_frame_equal(serial.table, pooled.table)
+    pd.testing.assert_frame_equal(serial.wide, pooled.wide)
+    assert serial.methods == pooled.methods == ("pearson", "info_gain", "one_r", "mutual_info")
+    assert list(serial.rankings) == list(serial.methods)

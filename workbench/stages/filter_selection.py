@@ -124,6 +124,37 @@ def _abs_pearson_numeric(X: np.ndarray, y: np.ndarray, names: list[str]) -> pd.D
     return pd.DataFrame({"feature": [names[i] for i in order], "score": r[order], "rank": np.arange(1, len(r) + 1)})
 
 
+#: Statistics by decreasing cost on many rows (the OneR cross-validation first).
+_COST_ORDER = ("one_r", "mutual_info", "info_gain", "pearson")
+
+
+@dataclass(frozen=True)
+class _RankJob:
+    method: str
+    X: np.ndarray
+    y: np.ndarray
+    names: tuple[str, ...]
+    classification: bool
+    params: FilterSelectionParams
+    classes: tuple[str, ...] | None
+    mi_seed: int
+
+
+def _rank(job: _RankJob) -> pd.DataFrame:
+    """One statistic's ranking ``rank, score, feature`` (best first); runs in a worker."""
+    X, y, names, m, params = job.X, job.y, list(job.names), job.method, job.params
+    if m == "pearson":
+        t = pearson_ranking(X, y, names) if job.classification else _abs_pearson_numeric(X, y, names)
+    elif m == "info_gain":
+        t = info_gain_ranking(X, y, names)
+    elif m == "one_r":
+        t = one_r_ranking(X, y, names, n_folds=params.one_r_folds, seed=params.one_r_seed, class_order=job.classes)
+    else:
+        t = mutual_info_ranking(X, y, names, task="classification" if job.classification else "regression",
+                                n_neighbors=params.mi_neighbors, random_state=job.mi_seed)
+    return t.loc[:, ["rank", "score", "feature"]].reset_index(drop=True)
+
+
 @stage("filter_selection", version=1, params=FilterSelectionParams)
 def filter_selection(ctx: StageContext, params: FilterSelectionParams) -> FilterResult:
     """Rank features by Pearson (Weka), MDL information gain, OneR and mutual information."""
@@ -155,19 +186,13 @@ def filter_selection(ctx: StageContext, params: FilterSelectionParams) -> Filter
             f"({methods}); {skipped.get(params.threshold_method, 'add it to methods')}"
         )
 
-    rankings: dict[str, pd.DataFrame] = {}
-    for m in methods:
-        if m == "pearson":
-            t = pearson_ranking(X, y, names) if classification else _abs_pearson_numeric(X, y, names)
-        elif m == "info_gain":
-            t = info_gain_ranking(X, y, names)
-        elif m == "one_r":
-            t = one_r_ranking(X, y, names, n_folds=params.one_r_folds, seed=params.one_r_seed,
-                              class_order=ds.classes)
-        else:
-            t = mutual_info_ranking(X, y, names, task="classification" if classification else "regression",
-                                    n_neighbors=params.mi_neighbors, random_state=ctx.seed_for("filter_selection.mi"))
-        rankings[m] = t.loc[:, ["rank", "score", "feature"]].reset_index(drop=True)
+    # One work item per statistic, slowest first, on the study's executor: each is a function of
+    # (X, y) alone, so running them side by side changes no score.
+    jobs = [_RankJob(m, X, y, tuple(names), classification, params, tuple(ds.classes) if ds.classes else None,
+                     ctx.seed_for("filter_selection.mi")) for m in sorted(methods, key=_COST_ORDER.index)]
+    with ctx.progress.task(f"filter: {len(jobs)} statistics over {len(names)} features", total=len(jobs)) as advance:
+        done = dict(zip((j.method for j in jobs), ctx.executor.map(_rank, jobs, on_done=advance), strict=True))
+    rankings: dict[str, pd.DataFrame] = {m: done[m] for m in methods}
 
     wide = pd.DataFrame(index=pd.Index(names, name="feature"))
     tidy = []
