@@ -20,6 +20,7 @@ from workbench.stages.protocol_comparison import (
     STAGE,
     ComparedModel,
     ProtocolComparisonParams,
+    honest_splits,
     pooled_accuracy,
     select_features,
 )
@@ -201,3 +202,19 @@ def test_pipeline_file_end_to_end_on_a_reduced_configuration(tmp_path):
     assert list(res.table["model"]) == ["replica", "nb all"]
     assert res.table["published_pct"].iloc[0] == pytest.approx(78.04)
     assert (res.table["shared_pct"] > 60).all()
+
+
+def test_batched_protocols_equal_one_cross_validate_per_model(tmp_path):
+    """All models of a protocol go to the executor in one map: each model's scores equal its own call."""
+    from workbench.evaluation import cross_validate
+
+    ds = _leaky_dataset()
+    ctx = _context(ds, tmp_path)
+    res = STAGE(ctx, ProtocolComparisonParams(models=(KNN1, NB), n_splits=4))
+    honest = honest_splits(ctx, ProtocolComparisonParams(models=(KNN1, NB), n_splits=4))
+    for m in (KNN1, NB):
+        for which, splits in (("shared", ctx.splits), ("honest", honest)):
+            direct = cross_validate(m.model, ds, splits, seed=ctx.seed, features=res.features[m.label])
+            np.testing.assert_array_equal(res.scores[m.label][which].oof, direct.oof)
+            for metric, v in direct.metrics.items():
+                np.testing.assert_array_equal(res.scores[m.label][which].metrics[metric], v)

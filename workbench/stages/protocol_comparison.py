@@ -40,7 +40,7 @@ from workbench.data.splits import Splits, make_splits
 from workbench.engine.contracts import ChosenModel
 from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
-from workbench.evaluation import FitStore, FoldScores, ModelSpec, cross_validate
+from workbench.evaluation import CVRequest, FitStore, FoldScores, ModelSpec, cross_validate_many
 from workbench.stages.context import StageContext
 
 #: The published SVM's features (LaRocque et al., IROS 2024: the first four statistical moments).
@@ -237,18 +237,21 @@ def protocol_comparison(ctx: StageContext, params: ProtocolComparisonParams, *,
     y_codes = np.fromiter((lookup[v] for v in ds.y.tolist()), np.int16, ds.n_rows)
     published = ds.extra.get("published") if isinstance(ds.extra, dict) else None
 
-    scores: dict[str, dict[str, FoldScores]] = {}
-    features: dict[str, tuple[str, ...]] = {}
+    features: dict[str, tuple[str, ...]] = {m.label: select_features(m, tuple(ds.features)) for m in models}
+    scores: dict[str, dict[str, FoldScores]] = {m.label: {} for m in models}
+    for which, splits in (("shared", ctx.splits), ("honest", honest)):
+        # Every model's folds of one protocol in one executor map (workers stay busy across models;
+        # each model's scores are those of its own cross_validate call).
+        with ctx.progress.task(f"protocol_comparison: {len(models)} models ({which})",
+                               total=len(models) * len(splits.folds)) as advance:
+            many = cross_validate_many([CVRequest(m.model, features[m.label]) for m in models], ds, splits,
+                                       executor=ctx.executor, seed=ctx.seed, on_done=advance,
+                                       fits=FitStore.of(ctx.workdir))
+        for m, fs in zip(models, many, strict=True):
+            scores[m.label][which] = fs
     rows, class_rows = [], []
     for m in models:
-        feats = select_features(m, tuple(ds.features))
-        features[m.label] = feats
-        scores[m.label] = {}
-        for which, splits in (("shared", ctx.splits), ("honest", honest)):
-            with ctx.progress.task(f"protocol_comparison: {m.label} ({which})", total=len(splits.folds)) as advance:
-                scores[m.label][which] = cross_validate(m.model, ds, splits, executor=ctx.executor, seed=ctx.seed,
-                                                        features=feats, on_done=advance,
-                                                        fits=FitStore.of(ctx.workdir))
+        feats = features[m.label]
         row = {"model": m.label, "n_features": len(feats), "published_pct": _published_lookup(published, m.published)}
         for which in ("shared", "honest"):
             fs = scores[m.label][which]
