@@ -107,3 +107,14 @@ def test_baseline_mode_and_other_tests():
 def test_bad_input(scores, kwargs, match):
     with pytest.raises(UserError, match=match):
         all_pairs(scores, n_folds=2, **kwargs)
+
+
+def test_holm_equals_statsmodels_exactly_including_ties_and_caps():
+    from statsmodels.stats.multitest import multipletests
+
+    rng = np.random.default_rng(0)
+    for m in (1, 2, 3, 7, 40):
+        for _ in range(20):
+            p = rng.random(m) ** 3
+            p[rng.random(m) < 0.3] = p[0]          # ties
+            np.testing.assert_array_equal(adjust_pvalues(p, "holm"), multipletests(p, alpha=0.05, method="holm")[1])

@@ -43,7 +43,11 @@ def adjust_pvalues(p_values: ArrayLike, correction: Correction = "holm") -> np.n
       ``p~_(i) = min_{j >= i} min(1, m p_(j) / j)``.
     - ``"none"``: returned unchanged.
 
-    Computed by :func:`statsmodels.stats.multitest.multipletests`.
+    Computed by :func:`statsmodels.stats.multitest.multipletests`, except Holm, computed here by
+    the formula above with statsmodels' own operations (sort, ``(m - j + 1) p_(j)``, running
+    maximum, clip at 1; equal to it, tested): statsmodels' Holm branch calls ``gc.collect()`` on
+    every call, which in a process holding a study's data cost ~2 s a call (the significance and
+    decision stages adjust many families, the nested estimate once per outer fold and step).
 
     Parameters
     ----------
@@ -66,7 +70,19 @@ def adjust_pvalues(p_values: ArrayLike, correction: Correction = "holm") -> np.n
     method = _METHODS[correction]
     if method is None or p.size == 0:
         return p.copy()
+    if method == "holm":
+        return _holm(p)
     return np.asarray(multipletests(p, alpha=0.05, method=method)[1], dtype=float)
+
+
+def _holm(p: np.ndarray) -> np.ndarray:
+    """Holm-adjusted p-values in the input order (the docstring formula of :func:`adjust_pvalues`)."""
+    order = np.argsort(p)
+    adjusted = np.maximum.accumulate(p[order] * np.arange(p.size, 0, -1))
+    adjusted[adjusted > 1] = 1.0
+    out = np.empty_like(adjusted)
+    out[order] = adjusted
+    return out
 
 
 def _statistic(result: Any) -> float:
