@@ -186,12 +186,19 @@ def filter_selection(ctx: StageContext, params: FilterSelectionParams) -> Filter
             f"({methods}); {skipped.get(params.threshold_method, 'add it to methods')}"
         )
 
-    # One work item per statistic, slowest first, on the study's executor: each is a function of
-    # (X, y) alone, so running them side by side changes no score.
+    # One work item per costly statistic, slowest first, on the study's executor: each is a function
+    # of (X, y) alone, so running them side by side changes no score. Pearson (a matrix product,
+    # milliseconds) stays in this process: a worker's single-threaded BLAS sums in another order
+    # (1 ulp apart), and it is usually the statistic whose threshold chooses.
     jobs = [_RankJob(m, X, y, tuple(names), classification, params, tuple(ds.classes) if ds.classes else None,
                      ctx.seed_for("filter_selection.mi")) for m in sorted(methods, key=_COST_ORDER.index)]
+    local = [j for j in jobs if j.method == "pearson"]
+    remote = [j for j in jobs if j.method != "pearson"]
     with ctx.progress.task(f"filter: {len(jobs)} statistics over {len(names)} features", total=len(jobs)) as advance:
-        done = dict(zip((j.method for j in jobs), ctx.executor.map(_rank, jobs, on_done=advance), strict=True))
+        done = dict(zip((j.method for j in remote), ctx.executor.map(_rank, remote, on_done=advance), strict=True))
+        for j in local:
+            done[j.method] = _rank(j)
+            advance()
     rankings: dict[str, pd.DataFrame] = {m: done[m] for m in methods}
 
     wide = pd.DataFrame(index=pd.Index(names, name="feature"))
