@@ -105,17 +105,23 @@ def cmd_run(args) -> int:
     finally:
         progress.close()
     if args.report:
-        return cmd_report(args)
+        return _render_reports([args.study], args)
     return 0
 
 
 def cmd_report(args) -> int:
+    return _render_reports(args.studies, args)
+
+
+def _render_reports(studies: list[Path], args) -> int:
+    """Render each study's report from its cached results, in this one process (imports paid once)."""
     from workbench.report.build import render_study_report
     from workbench.study import load_study
 
-    config = load_study(args.study)
-    path = render_study_report(config, out_root=Path(args.out))
-    _say(args, f"report written: {path}")
+    for study in studies:
+        config = load_study(study)
+        path = render_study_report(config, out_root=Path(args.out))
+        _say(args, f"report written: {path}")
     return 0
 
 
@@ -339,7 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_run)
 
     rep = sub.add_parser("report", help="render reports/<study>/index.html from cached results (fits nothing)")
-    rep.add_argument("study", type=Path)
+    rep.add_argument("studies", nargs="+", type=Path, metavar="study", help="one or more study files")
     rep.add_argument("--out", default="reports", help="reports folder (default: reports)")
     rep.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
     rep.set_defaults(func=cmd_report)

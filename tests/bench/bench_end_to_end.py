@@ -10,8 +10,8 @@ re-render <= 10 s, measured in one run):
   ``WORKBENCH_HOME`` (empty cache: data are simulated/loaded, every stage fits). Budget 300 s.
 * **warm**: the same command again (every stage is a cache hit; the reports are rendered again):
   what a second ``make report`` costs. Budget 10 s.
-* **re-render**: ``python -m workbench -q report STUDY --out <tmp>/reports`` for each study (fits
-  nothing). Budget 10 s for all studies together.
+* **re-render**: ``python -m workbench -q report pipelines/*.yaml --out <tmp>/reports``: every
+  study's page from the cache, in one command (fits nothing). Budget 10 s for all studies together.
 
 Per-stage seconds come from the run manifests (``<WORKBENCH_HOME>/runs/<study>/latest.json``).
 Peak memory: the largest ``ru_maxrss`` of any process of a phase (``resource.getrusage`` of the
@@ -170,16 +170,8 @@ def main(argv: list[str] | None = None) -> dict:
         print("warm: run-all again ...", flush=True)
         phases["warm"] = run_cli(["run-all", *rel, "--out", str(reports)], env)
         phases["warm"]["studies"] = {names[p]: manifest_stages(home, names[p]) for p in studies}
-        print("re-render: report per study ...", flush=True)
-        per = {}
-        for p, r in zip(studies, rel, strict=True):
-            per[names[p]] = run_cli(["report", r, "--out", str(reports)], env)
-        phases["rerender"] = {
-            "wall_s": round(sum(v["wall_s"] for v in per.values()), 2),
-            "returncode": max(v["returncode"] for v in per.values()),
-            "peak_tree_rss_mb": max(v["peak_tree_rss_mb"] for v in per.values()),
-            "per_study": per,
-        }
+        print("re-render: report of every study in one command ...", flush=True)
+        phases["rerender"] = run_cli(["report", *rel, "--out", str(reports)], env)
     finally:
         if not args.keep:
             shutil.rmtree(tmp, ignore_errors=True)

@@ -57,3 +57,28 @@ def test_symlinked_study_folder_leading_outside_is_refused(tmp_path):
     (tmp_path / "reports" / "evil").symlink_to(tmp_path / "outside")
     with pytest.raises(UserError):
         study_folder(tmp_path / "reports", "evil")
+
+
+def test_report_renders_several_studies_in_one_command(tmp_path):
+    """``workbench report a.yaml b.yaml``: every page re-rendered from the cache, the index lists both;
+    a study without a cached run stops with exit 2 naming it."""
+    rows = "".join(f"{i * 0.1:.2f},{(i * 7) % 5 / 3:.3f},{'ab'[i % 2]}\n" for i in range(24))
+    (tmp_path / "d.csv").write_text("f1,f2,y\n" + rows)
+    for name in ("first", "second"):
+        (tmp_path / f"{name}.yaml").write_text(
+            f"name: {name}\ndata: {{source: table, path: d.csv, target: y}}\n"
+            "splits: {protocol: repeated_kfold, n_splits: 3, n_repeats: 1}\nexecutor: {n_jobs: 1}\n"
+            "stages: {baselines: {models: [zero_r, one_r]}}\n")
+    assert wb("-q", "run-all", "first.yaml", "second.yaml", "--out", "reports", cwd=tmp_path).returncode == 0
+    pages = [tmp_path / "reports" / n / "index.html" for n in ("first", "second")]
+    for page in pages:
+        page.unlink()
+    out = wb("report", "first.yaml", "second.yaml", "--out", "reports", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert all(p.is_file() for p in pages)
+    assert out.stdout.count("report written:") == 2
+    index = (tmp_path / "reports" / "index.html").read_text(encoding="utf-8")
+    assert "first" in index and "second" in index
+    (tmp_path / "third.yaml").write_text((tmp_path / "first.yaml").read_text().replace("name: first", "name: third"))
+    out = wb("-q", "report", "first.yaml", "third.yaml", "--out", "reports", cwd=tmp_path)
+    assert out.returncode == 2 and "no cached run of study 'third'" in out.stderr, out.stderr
