@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import pandas as pd
@@ -64,13 +65,30 @@ class Dataset:
     def X(self) -> np.ndarray:  # noqa: N802 - the conventional name
         return self.frame.loc[:, list(self.features)].to_numpy(dtype=np.float64)
 
-    @property
+    @cached_property
     def y(self) -> np.ndarray:
-        return self.frame[self.target].to_numpy()
+        """The target column as an array, read once (read-only: a dataset is not edited in place)."""
+        y = self.frame[self.target].to_numpy()
+        y.flags.writeable = False
+        return y
 
-    @property
+    @cached_property
+    def sorted_label_codes(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(codes, decode)``: ``y`` as indices into its sorted distinct values (``np.unique``'s
+        inverse), computed once per dataset -- a wrapper search cross-validates hundreds of times."""
+        decode, codes = np.unique(self.y, return_inverse=True)
+        codes = codes.astype(np.int16 if len(decode) < 2**15 else np.int64)
+        codes.flags.writeable = False
+        return codes, decode
+
+    @cached_property
     def groups(self) -> np.ndarray | None:
-        return None if self.group is None or self.group not in self.frame else self.frame[self.group].to_numpy()
+        """The group column as an array (None without one), read once and read-only."""
+        if self.group is None or self.group not in self.frame:
+            return None
+        g = self.frame[self.group].to_numpy()
+        g.flags.writeable = False
+        return g
 
     @property
     def y_continuous(self) -> np.ndarray | None:

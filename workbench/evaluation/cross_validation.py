@@ -81,7 +81,8 @@ def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: d
         encode = dataset.task == "classification"
         key = "codes" if (encode and spec.task == "classification" and spec.name not in OWN_ESTIMATORS) else "raw"
         if key not in targets:
-            targets[key] = fit_target(spec, y_fit, encode)
+            encoded = dataset.sorted_label_codes if key == "codes" and hasattr(dataset, "sorted_label_codes") else None
+            targets[key] = fit_target(spec, y_fit, encode, encoded)
         fit_y, decode = targets[key]
         ykind = key
     fold_ids = tuple(range(len(splits.folds))) if folds is None else tuple(folds)

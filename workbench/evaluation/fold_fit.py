@@ -11,6 +11,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 
 from workbench.engine.seeds import Seeds
 from workbench.errors import ConfigError, UserError
@@ -80,17 +81,21 @@ def run_fit_job(job: FitJob) -> tuple[np.ndarray, float, float]:
 OWN_ESTIMATORS: tuple[str, ...] = ("zero_r", "one_r")
 
 
-def fit_target(spec: ModelSpec, y_fit: np.ndarray, encode: bool) -> tuple[np.ndarray, np.ndarray | None]:
+def fit_target(spec: ModelSpec, y_fit: np.ndarray, encode: bool,
+               encoded: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """``(y, decode)``: scikit-learn classifiers get integer codes of the sorted labels.
 
     scikit-learn classifiers encode labels with ``np.unique`` (sorted) on every fit; on string
     labels that is a large part of a small tree's fit, and an object array cannot be memory-mapped
     by joblib (it is pickled into every work item). Codes of the sorted labels are encoded to the
     same class indices, so the fitted model, its random draws and its predictions are identical;
-    predictions are decoded back to labels in the worker.
+    predictions are decoded back to labels in the worker. ``encoded``: that encoding of ``y_fit``
+    when the caller already has it (:attr:`~workbench.data.dataset.Dataset.sorted_label_codes`).
     """
     if not encode or spec.task != "classification" or spec.name in OWN_ESTIMATORS:
         return y_fit, None
+    if encoded is not None:
+        return encoded
     decode, codes = np.unique(y_fit, return_inverse=True)
     return codes.astype(np.int16 if len(decode) < 2**15 else np.int64), decode
 
@@ -137,7 +142,9 @@ def describe_fit(label: str, fold, groups: np.ndarray | None, group: str | None)
     """``model 'X', repeat r, fold k (test runs a, b)``: the fit named for an error message."""
     text = f"model '{label}', repeat {fold.repeat + 1}, fold {fold.fold + 1}"
     if groups is not None:
-        names = [str(g) for g in np.unique(groups[fold.test])]
+        # pandas' hash-based unique, then sort the few names: np.unique sorts every test row's
+        # (string) group, which was most of the cost of the wrapper's hundreds of small CV calls.
+        names = sorted(str(g) for g in pd.unique(np.asarray(groups[fold.test]).ravel()))
         shown = ", ".join(names[:6]) + (f" and {len(names) - 6} more" if len(names) > 6 else "")
         text += f" (test {group or 'group'}{'s' if len(names) > 1 else ''} {shown})"
     return text

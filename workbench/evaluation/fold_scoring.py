@@ -15,15 +15,27 @@ from workbench.errors import UserError
 from workbench.estimators.discretised import class_codes
 from workbench.evaluation.fold_fit import FitPlan
 from workbench.evaluation.fold_scores import FoldScores
-from workbench.stats.metrics import UNDEFINED_KAPPA, classification_scores, regression_scores
+from workbench.stats.metrics import (
+    UNDEFINED_KAPPA,
+    classification_scores,
+    regression_scores,
+    scores_from_confusion,
+)
 
 #: Class code of each continuous value (the workbench's one edge convention).
 discretise_codes = class_codes
 
 
 def _codes(values: np.ndarray, labels: tuple[str, ...]) -> np.ndarray:
-    lookup = {lab: i for i, lab in enumerate(labels)}
-    return np.fromiter((lookup.get(v, -1) for v in values.tolist()), dtype=np.int16, count=len(values))
+    """Index of each value in ``labels`` (-1 for a value that is not one of them).
+
+    One vectorised comparison per class: a study has a handful of classes, and this is ~3x faster
+    than a hash lookup (pandas) or a Python loop on a fold's few thousand labels."""
+    values = np.asarray(values)
+    codes = np.full(len(values), -1, np.int16)
+    for i, lab in enumerate(labels):
+        codes[values == lab] = i
+    return codes
 
 
 def _finite_predictions(pred: np.ndarray, test: np.ndarray, where: str) -> None:
@@ -68,6 +80,7 @@ def score_folds(plan: FitPlan, outputs: list, dataset, splits: Splits) -> FoldSc
     oof = np.full((n_rep, splits.n_rows), -1, np.int16) if labels else None
     oof_value = (np.full((n_rep, splits.n_rows), np.nan, np.float32)
                  if (plan.regressor_on_classes or not labels) else None)
+    true_codes = None
     for job, i, (pred, _, _) in zip(plan.jobs, fold_ids, outputs, strict=True):
         fold = splits.folds[i]
         if plan.regressor_on_classes or not labels:
@@ -81,7 +94,15 @@ def score_folds(plan: FitPlan, outputs: list, dataset, splits: Splits) -> FoldSc
                 scores.update(regression_scores(y_fit[fold.test], pred))
             else:
                 codes = _codes(pred, labels)
-                scores = classification_scores(y_true[fold.test], pred, labels, kappa_undefined=UNDEFINED_KAPPA)
+                if true_codes is None:
+                    true_codes = _codes(y_true, labels)
+                t = true_codes[fold.test]
+                if (codes < 0).any() or (t < 0).any():  # a value outside the labels: the metric names it
+                    scores = classification_scores(y_true[fold.test], pred, labels, kappa_undefined=UNDEFINED_KAPPA)
+                else:  # the confusion matrix from the codes (classification_scores without re-encoding)
+                    k = len(labels)
+                    cm = np.bincount(t.astype(np.int64) * k + codes.astype(np.int64), minlength=k * k).reshape(k, k)
+                    scores = scores_from_confusion(cm, kappa_undefined=UNDEFINED_KAPPA)
             oof[fold.repeat, fold.test] = codes
         else:
             oof_value[fold.repeat, fold.test] = pred
