@@ -1,5 +1,5 @@
 # Paper 000 (Gonzalez et al.): GPR / SVR / KRR slip regression discretised into low < 30 <= moderate < 60 <= high,
-# compared with an SVM classifier; 70/30 hold-out, plus repeated CV and leave-runs-out side by side.
+# compared with an SVM classifier; the paper's 70/30 hold-out beside the honest leave-runs-out (whole runs held out).
 # Any table with a continuous target works: data: {source: table, path: ..., target: slip, task: regression}.
 name: regression_vs_classification
 description: Regressors vs classifiers on the same slip classes (paper 000), on simulated single-wheel data.
@@ -31,7 +31,10 @@ stages:
     gpr_restarts: 0
     gpr_hyperparameters: local_blocks
     gpr_block_size: 600
-    protocols: [holdout, repeated_cv, leave_runs_out]
+    # The paper's hold-out (random rows, leaky on 100 Hz data) and leave-runs-out (the honest figure); the gap
+    # between them is the flattery. repeated_cv (the splits' 5 x 2 folds of the hold-out pool: a second leaky
+    # figure: 10 more fits of every model on ~7,000 rows each) is available: add it to this list.
+    protocols: [holdout, leave_runs_out]
     runs_splits: 5
     ablation: true
     torque_features: [torque_abs]

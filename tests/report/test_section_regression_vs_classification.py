@@ -77,3 +77,13 @@ def test_verdict_states_flattery(section):
     _, sec = section
     verdict = next(b for b in sec.blocks if isinstance(b, Text) and b.kind == "verdict")
     assert "leave-runs-out" in verdict.text and "points" in verdict.text
+
+
+def test_flattery_verdict_without_repeated_cv_has_no_nan(tmp_path):
+    # The default study runs hold-out and leave-runs-out only: the verdict names no repeated-CV gap.
+    ctx = make_toy_context(protocol="holdout", n_splits=3, n_repeats=1, workdir=tmp_path)
+    params = {**PARAMS, "regressors": [{"kind": "gpr"}], "ablation": False, "protocols": ["holdout", "leave_runs_out"]}
+    res = STAGE(ctx, RegressionVsClassificationParams(**params))
+    rc = ReportContext(config=ctx.config, dataset=ctx.dataset, splits=ctx.splits, manifest={}, results={})
+    verdict = next(b.text for b in info(res, rc).blocks if isinstance(b, Text) and "flatter" in b.text)
+    assert "nan" not in verdict and "repeated CV" not in verdict and "points against leave-runs-out" in verdict

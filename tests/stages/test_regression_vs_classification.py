@@ -228,3 +228,18 @@ def test_max_train_rows_caps_every_fit_and_keeps_the_test_rows(tmp_path):
     assert (res.gpr_fits["n_train"] == 50).all()
     assert res.protocols["holdout"].n_train_mean == 50 and "capped at 50" in res.protocols["holdout"].source
     assert res.protocols["holdout"].models["SVC"].confusion.sum() == len(ctx.splits.test)  # same test rows for all
+
+
+def test_dropping_a_protocol_leaves_the_others_unchanged(result, tmp_path):
+    # The default study runs hold-out and leave-runs-out only: their figures must be those of the
+    # three-protocol run (seeds are keyed on protocol, model and fold, not on the protocol list).
+    ctx, full = result
+    two = STAGE(ctx, RegressionVsClassificationParams(**FAST, runs_splits=3, protocols=["holdout", "leave_runs_out"]))
+    assert list(two.protocols) == ["holdout", "leave_runs_out"]
+    timings = ["fit_seconds", "predict_seconds"]
+    for name in two.protocols:
+        pd.testing.assert_frame_equal(two.protocols[name].table.drop(columns=timings),
+                                      full.protocols[name].table.drop(columns=timings))
+        pd.testing.assert_frame_equal(two.protocols[name].tests, full.protocols[name].tests)
+    pd.testing.assert_frame_equal(two.ablation.drop(columns="fit_seconds"), full.ablation.drop(columns="fit_seconds"))
+    assert "repeated_cv_minus_lro" not in two.flattery and "holdout_minus_lro" in two.flattery

@@ -123,9 +123,10 @@ def info(result, rc: ReportContext) -> Section:
         acc = fl[fl["metric"] == "accuracy"]
         gap = float(acc["holdout_minus_lro"].mean())
         gap_cv = float(acc["repeated_cv_minus_lro"].mean()) if "repeated_cv_minus_lro" in acc else np.nan
+        cv_text = "" if np.isnan(gap_cv) else f" (repeated CV {100 * gap_cv:+.1f})"  # repeated_cv not run
         blocks.append(Text(
             f"Random row splits flatter the models on autocorrelated 100 Hz data: accuracy under the 70/30 hold-out "
-            f"is {100 * gap:+.1f} points (repeated CV {100 * gap_cv:+.1f}) against leave-runs-out, averaged over the "
+            f"is {100 * gap:+.1f} points{cv_text} against leave-runs-out, averaged over the "
             f"{len(acc)} models.", "verdict"))
     board = leaderboard(result)
     blocks.append(Table("Regressors and classifiers under every protocol", board,
