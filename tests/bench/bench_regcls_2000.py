@@ -9,9 +9,11 @@ of its training part), runs ``workbench run`` on it cold with stderr a pipe (not
 records the wall time, whether the stage's estimate line and a heartbeat appeared, and the longest
 silence between two lines. Writes ``reports/bench/regcls_2000.json``.
 
-Pass (issue #22): wall <= 180 s, the estimate line printed before the fits, a heartbeat seen, no
-silence over 30 s (+2 s of slack for line buffering). The machine load (``os.getloadavg``) is recorded
-before and after: timings on a shared machine are indicative only.
+Pass (issue #22): wall <= 180 s, the estimate line printed before the fits, a heartbeat seen (unless
+the whole run is shorter than one heartbeat interval), no silence over 30 s (+2 s of slack for line
+buffering). The machine load (``os.getloadavg``) is recorded before and after and sampled every 5 s
+during the run (max and mean): timings on a shared machine are indicative only. The stage's seconds
+from the run manifest sit beside its estimate.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "reports" / "bench"
-LIMIT_S, SILENCE_S = 180.0, 32.0
+LIMIT_S, SILENCE_S, HEARTBEAT_S = 180.0, 32.0, 30.0
 
 STUDY = """name: regcls_{rows}
 description: generated {rows}-row, {features}-feature regression-vs-classification study (bench_regcls_2000.py)
@@ -75,11 +77,21 @@ def run_study(study: Path, home: Path) -> dict:
         for line in proc.stderr:
             lines.append((time.monotonic() - t0, line.rstrip("\n")))
 
+    loads: list[float] = []
+    done = threading.Event()
+
+    def sample_load():
+        while not done.wait(5.0):
+            loads.append(os.getloadavg()[0])
+
     reader = threading.Thread(target=read_stderr, daemon=True)
+    sampler = threading.Thread(target=sample_load, daemon=True)
     reader.start()
+    sampler.start()
     stdout = proc.stdout.read()
     proc.wait()
     reader.join(timeout=5)
+    done.set()
     wall = time.monotonic() - t0
     stamps = [0.0] + [s for s, _ in lines] + [wall]
     text = [ln for _, ln in lines]
@@ -93,8 +105,24 @@ def run_study(study: Path, home: Path) -> dict:
         "heartbeat_lines": sum("running:" in ln for ln in text),
         "max_silence_s": round(float(np.max(np.diff(stamps))), 1),
         "gpr_choice": next((ln.strip() for ln in stdout.splitlines() if "GPR" in ln and "est." in ln), None),
+        "stage_seconds": _stage_seconds(home, "regression_vs_classification"),
+        "load_sampled_max": round(max(loads), 2) if loads else None,
+        "load_sampled_mean": round(sum(loads) / len(loads), 2) if loads else None,
         "stderr_tail": text[-5:],
     }
+
+
+def _stage_seconds(home: Path, stage: str) -> float | None:
+    """The stage's seconds in the latest run manifest under ``home`` (None when absent)."""
+    for path in (home / "runs").glob("*/latest.json"):
+        try:
+            manifest = json.loads(path.read_text())
+        except (OSError, ValueError):
+            continue
+        for rec in manifest.get("stages", []):
+            if rec.get("name") == stage:
+                return round(float(rec["seconds"]), 1)
+    return None
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -112,15 +140,18 @@ def main(argv: list[str] | None = None) -> dict:
         res = run_study(study, tmp / "home")
     res.update(rows=args.rows, features=args.features, runs=args.runs, cpu_count=os.cpu_count(),
                load_before=[round(x, 2) for x in load_before], load_after=[round(x, 2) for x in os.getloadavg()])
+    beat_needed = res["wall_s"] > HEARTBEAT_S  # a run shorter than one interval has nothing to beat through
     res["pass"] = bool(res["returncode"] == 0 and res["wall_s"] <= LIMIT_S and res["estimate_before_fits"]
-                       and res["heartbeat_lines"] > 0 and res["max_silence_s"] <= SILENCE_S)
+                       and (res["heartbeat_lines"] > 0 or not beat_needed) and res["max_silence_s"] <= SILENCE_S)
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "regcls_2000.json").write_text(json.dumps(res, indent=2))
     print(f"{args.rows} rows x {args.features} features, {args.runs} runs: wall {res['wall_s']} s (limit {LIMIT_S:.0f}), "
           f"returncode {res['returncode']}")
     print(f"  estimate: {res['estimate_line']}")
     print(f"  heartbeat lines: {res['heartbeat_lines']}; longest silence {res['max_silence_s']} s (limit 30)")
-    print(f"  load before/after: {res['load_before']} / {res['load_after']}; pass: {res['pass']}")
+    print(f"  stage seconds (manifest): {res['stage_seconds']}")
+    print(f"  load before/after: {res['load_before']} / {res['load_after']} (sampled max {res['load_sampled_max']}, "
+          f"mean {res['load_sampled_mean']}); pass: {res['pass']}")
     return res
 
 
