@@ -15,6 +15,7 @@ import errno
 import os
 import sys
 import textwrap
+from dataclasses import replace
 from pathlib import Path
 
 from workbench.errors import WorkbenchError
@@ -104,17 +105,23 @@ def cmd_run(args) -> int:
     finally:
         progress.close()
     if args.report:
-        return cmd_report(args)
+        return _render_reports([args.study], args)
     return 0
 
 
 def cmd_report(args) -> int:
+    return _render_reports(args.studies, args)
+
+
+def _render_reports(studies: list[Path], args) -> int:
+    """Render each study's report from its cached results, in this one process (imports paid once)."""
     from workbench.report.build import render_study_report
     from workbench.study import load_study
 
-    config = load_study(args.study)
-    path = render_study_report(config, out_root=Path(args.out))
-    _say(args, f"report written: {path}")
+    for study in studies:
+        config = load_study(study)
+        path = render_study_report(config, out_root=Path(args.out))
+        _say(args, f"report written: {path}")
     return 0
 
 
@@ -129,8 +136,14 @@ def cmd_run_all(args) -> int:
         raise ConfigError(f"no study files given and none found in {args.pipelines}/")
     progress = _progress(args)
     failure = None
+    finished: dict[str, object] = {}  # study name -> its run just rendered (the model is exported from it)
+
+    def keep_decision(config, run) -> None:  # only what the export reads: not every result of every study
+        if "decision" in config.stages:
+            finished[config.name] = replace(run, results={"decision": run.results.get("decision")})
+
     try:
-        index = run_all(studies, Path(args.out), progress=progress, quiet=args.quiet)
+        index = run_all(studies, Path(args.out), progress=progress, quiet=args.quiet, after_report=keep_decision)
     except StudiesFailed as exc:
         failure, index = exc, None
     finally:
@@ -139,7 +152,8 @@ def cmd_run_all(args) -> int:
         config = load_study(study)
         if failure is not None and config.name in failure.failed:
             continue
-        path = export_study_model(config, Path(args.out) / config.name / "model.wbm")
+        path = export_study_model(config, Path(args.out) / config.name / "model.wbm", run=finished.get(config.name),
+                                  reuse=True)
         if path is not None:
             _say(args, f"model of '{config.name}' written: {path}")
     if failure is not None:
@@ -148,9 +162,13 @@ def cmd_run_all(args) -> int:
     return 0
 
 
-def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str = "wbm") -> Path | None:
+def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str = "wbm", run=None,
+                       reuse: bool = False) -> Path | None:
     """Write the study's chosen model (its cached decision result) as a verified .wbm artefact
     (``fmt="onnx"``: an ONNX graph checked against ONNX Runtime, :mod:`workbench.deploy.onnx_export`).
+    ``run``: the study's run already read back (``run-all``), else it is reopened from the store;
+    ``reuse``: keep an existing .wbm written from the same decision, data, key and code
+    (:mod:`workbench.deploy.up_to_date`).
 
     Returns None when the study has no decision stage; raises a UserError when it has one but no
     cached run.
@@ -161,10 +179,11 @@ def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str
 
     if "decision" not in config.stages:
         return None
-    try:
-        run = Study(config).reopen()
-    except UserError:
-        run = None
+    if run is None:
+        try:
+            run = Study(config).reopen()
+        except UserError:
+            run = None
     decision = run.results.get("decision") if run is not None else None
     if decision is None:
         raise UserError(
@@ -175,7 +194,17 @@ def export_study_model(config, out: Path, key_file: Path | None = None, fmt: str
         from workbench.deploy.onnx_export import export_onnx
 
         return export_onnx(out, decision, run.dataset, config=config)
-    return export_decision(out, decision, run.dataset, config=config, key_file=key_file)
+    if not reuse:
+        return export_decision(out, decision, run.dataset, config=config, key_file=key_file)
+    from workbench.deploy import up_to_date
+    from workbench.deploy.seal import resolve_key
+
+    stamp = up_to_date.model_stamp(config, run.manifest, resolve_key(key_file))
+    if up_to_date.is_current(out, stamp):
+        return out
+    path = export_decision(out, decision, run.dataset, config=config, key_file=key_file)
+    up_to_date.record(path, stamp)
+    return path
 
 
 def cmd_export(args) -> int:
@@ -316,7 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_run)
 
     rep = sub.add_parser("report", help="render reports/<study>/index.html from cached results (fits nothing)")
-    rep.add_argument("study", type=Path)
+    rep.add_argument("studies", nargs="+", type=Path, metavar="study", help="one or more study files")
     rep.add_argument("--out", default="reports", help="reports folder (default: reports)")
     rep.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS)
     rep.set_defaults(func=cmd_report)

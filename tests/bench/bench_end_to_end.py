@@ -10,8 +10,8 @@ re-render <= 10 s, measured in one run):
   ``WORKBENCH_HOME`` (empty cache: data are simulated/loaded, every stage fits). Budget 300 s.
 * **warm**: the same command again (every stage is a cache hit; the reports are rendered again):
   what a second ``make report`` costs. Budget 10 s.
-* **re-render**: ``python -m workbench -q report STUDY --out <tmp>/reports`` for each study (fits
-  nothing). Budget 10 s for all studies together.
+* **re-render**: ``python -m workbench -q report pipelines/*.yaml --out <tmp>/reports``: every
+  study's page from the cache, in one command (fits nothing). Budget 10 s for all studies together.
 
 Per-stage seconds come from the run manifests (``<WORKBENCH_HOME>/runs/<study>/latest.json``).
 Peak memory: the largest ``ru_maxrss`` of any process of a phase (``resource.getrusage`` of the
@@ -115,6 +115,23 @@ def manifest_stages(home: Path, study: str) -> dict:
             "stages": {s["name"]: {"seconds": s["seconds"], "cache_hit": s["cache_hit"]} for s in m.get("stages", [])}}
 
 
+#: Issue #17's budget: the nested estimate may cost at most half of the rest of its study (the study
+#: with it at most 1.5x the study without it), measured in the same cold run.
+NESTED_RATIO_BUDGET = 0.5
+
+
+def nested_ratio(rec: dict) -> dict | None:
+    """``nested_estimate`` seconds over the seconds of every other stage of the same run (None without it)."""
+    stages = rec.get("stages") or {}
+    if "nested_estimate" not in stages:
+        return None
+    nested = float(stages["nested_estimate"]["seconds"])
+    rest = sum(float(v["seconds"]) for k, v in stages.items() if k != "nested_estimate")
+    ratio = nested / rest if rest > 0 else float("inf")
+    return {"nested_s": round(nested, 2), "rest_s": round(rest, 2), "ratio": round(ratio, 3),
+            "budget": NESTED_RATIO_BUDGET, "within_budget": bool(ratio <= NESTED_RATIO_BUDGET)}
+
+
 def study_name(path: Path) -> str:
     import yaml
 
@@ -138,6 +155,9 @@ def main(argv: list[str] | None = None) -> dict:
     env = {**os.environ, "WORKBENCH_HOME": str(home), "PYTHONPATH": str(ROOT), "CI": "1"}
     rel = [str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p) for p in studies]
     phases: dict[str, dict] = {}
+    # The package's bytecode, as any second run has it: with PYTHONDONTWRITEBYTECODE set (some
+    # shells, CI) every process would otherwise compile the workbench's ~170 modules again.
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "workbench")], check=False)
     try:
         if not args.skip_cold:
             if home.exists() and args.home is not None:
@@ -145,19 +165,13 @@ def main(argv: list[str] | None = None) -> dict:
             print(f"cold: run-all {' '.join(rel)} (fresh WORKBENCH_HOME={home}) ...", flush=True)
             phases["cold"] = run_cli(["run-all", *rel, "--out", str(reports)], env)
             phases["cold"]["studies"] = {names[p]: manifest_stages(home, names[p]) for p in studies}
+            for rec in phases["cold"]["studies"].values():
+                rec["nested_ratio"] = nested_ratio(rec)
         print("warm: run-all again ...", flush=True)
         phases["warm"] = run_cli(["run-all", *rel, "--out", str(reports)], env)
         phases["warm"]["studies"] = {names[p]: manifest_stages(home, names[p]) for p in studies}
-        print("re-render: report per study ...", flush=True)
-        per = {}
-        for p, r in zip(studies, rel, strict=True):
-            per[names[p]] = run_cli(["report", r, "--out", str(reports)], env)
-        phases["rerender"] = {
-            "wall_s": round(sum(v["wall_s"] for v in per.values()), 2),
-            "returncode": max(v["returncode"] for v in per.values()),
-            "peak_tree_rss_mb": max(v["peak_tree_rss_mb"] for v in per.values()),
-            "per_study": per,
-        }
+        print("re-render: report of every study in one command ...", flush=True)
+        phases["rerender"] = run_cli(["report", *rel, "--out", str(reports)], env)
     finally:
         if not args.keep:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -185,6 +199,13 @@ def main(argv: list[str] | None = None) -> dict:
             stages = rec.get("stages", {})
             cells = "  ".join(f"{s} {v['seconds']:.1f}{'' if not v['cache_hit'] else '(hit)'}" for s, v in stages.items())
             print(f"  {study:<30} total {rec.get('total_seconds') or 0:7.1f}  {cells}")
+    if "cold" in phases:
+        print(f"\nnested_estimate / rest of the study (cold; issue #17 budget <= {NESTED_RATIO_BUDGET}):")
+        for study, rec in phases["cold"]["studies"].items():
+            r = rec.get("nested_ratio")
+            if r is not None:
+                print(f"  {study:<30} nested {r['nested_s']:7.1f} s / rest {r['rest_s']:7.1f} s = {r['ratio']:.2f}"
+                      f"  {'ok' if r['within_budget'] else 'OVER'}")
     print(f"load average at end {os.getloadavg()[0]:.2f} on {os.cpu_count()} cpus; wrote {args.out}")
     return report
 

@@ -26,6 +26,7 @@ from typing import Any
 from workbench.errors import DataError, UserError
 from workbench.report import html as page
 from workbench.report.adapt import adapt_sections
+from workbench.report.background import BackgroundRenderer
 from workbench.report.fitted_model import fitted_model_section
 from workbench.report.model import ReportContext, Section, Text
 from workbench.report.sections import find_section
@@ -37,7 +38,7 @@ from workbench.report.summary import (
     index_verdict,
     summary_section,
 )
-from workbench.study import Study, load_study, run_study
+from workbench.study import ReopenedStudy, Study, load_study, run_study
 
 log = logging.getLogger(__name__)
 
@@ -210,19 +211,21 @@ def build_study_report(
     sections: Mapping[str, SectionFn] | None = None,
     strict: bool = False,
     update_index: bool = True,
+    run: ReopenedStudy | None = None,
 ) -> StudyReport:
     """Render ``out_root/<study>/index.html`` from the cached run; see :func:`render_study_report`.
 
     The page is rendered from the reopened study (:meth:`workbench.study.Study.reopen`): the
     manifest, the stage results, and the dataset and folds the run stored — the data source is
-    not read and no fold is remade.
+    not read and no fold is remade. ``run`` hands in a run already read back (``run-all`` passes
+    the one it just finished, :meth:`workbench.study.ReopenedStudy.from_outcome`).
     """
     from workbench.engine.runner import default_workdir
 
     out_root = Path(out_root)
     folder = study_folder(out_root, config.name)  # before any work: refuse a bad name early
     workdir = Path(workdir) if workdir is not None else default_workdir()
-    run = _load_run(config, workdir)
+    run = run if run is not None else _load_run(config, workdir)
     manifest = run.manifest
     rc = ReportContext(config=config, dataset=run.dataset, splits=run.splits, manifest=manifest, results=run.results)
     page_sections, by_stage = build_sections(manifest, rc, sections=sections, strict=strict)
@@ -366,8 +369,16 @@ def run_all(
     *,
     registry: Mapping[str, Any] | None = None,
     sections: Mapping[str, SectionFn] | None = None,
+    after_report: Callable[[Any, ReopenedStudy], None] | None = None,
+    background: bool | None = None,
 ) -> Path:
     """Run every study (cached stages reused), render its report, then the index; return the index path.
+
+    Each study's report is rendered from the run just finished (its results are not read back
+    from the store again); ``after_report(config, run)`` is then called with that run (the CLI
+    writes the study's model file from it). Each page is rendered in a forked child while the next
+    study runs (:mod:`workbench.report.background`; ``background=False``, or the environment
+    variable ``WORKBENCH_RENDER_IN_CHILD=0``, renders in this process).
 
     A study whose *data* cannot be used (e.g. the real-data folder is absent on this machine)
     does not stop the others: its error is printed, the remaining studies run, the index lists
@@ -379,6 +390,7 @@ def run_all(
     entries: list[IndexEntry] = []
     seen: dict[str, str] = {}
     failed: list[tuple[str, str]] = []
+    renderer = BackgroundRenderer(background)
     for study_path in study_paths:
         config = load_study(study_path, registry)
         if config.name in seen:
@@ -394,12 +406,24 @@ def run_all(
             failed.append((config.name, str(exc)))
             print(f"error: {exc} (study '{config.name}' skipped)", file=sys.stderr)
             continue
-        report = build_study_report(config, out_root, workdir, sections=sections, update_index=False)
-        entries.append(report.entry)
-        if not quiet:
-            hits = sum(r.cache_hit for r in outcome.records)
-            print(f"{config.name}: {len(outcome.records)} stages ({hits} cached) in "
-                  f"{outcome.manifest['total_seconds']:.1f} s -> {report.path}")
+        run = ReopenedStudy.from_outcome(config, outcome, workdir)
+        hits = sum(r.cache_hit for r in outcome.records)
+        line = f"{config.name}: {len(outcome.records)} stages ({hits} cached) in {outcome.manifest['total_seconds']:.1f} s"
+
+        def render(config=config, run=run) -> tuple[IndexEntry, Path]:
+            report = build_study_report(config, out_root, workdir, sections=sections, update_index=False, run=run)
+            return report.entry, report.path
+
+        def rendered(value: tuple[IndexEntry, Path], line=line) -> None:
+            entries.append(value[0])
+            if not quiet:
+                print(f"{line} -> {value[1]}")
+
+        # the page is rendered in a child while the next study is read back (two cores)
+        renderer.submit(render, rendered)
+        if after_report is not None:
+            after_report(config, run)
+    renderer.wait()
     index = render_index(entries, out_root)
     if not quiet:
         print(f"index written: {index}")
