@@ -6,6 +6,7 @@ import os
 
 import pytest
 
+from workbench.report import background
 from workbench.report.background import BackgroundRenderer
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork"), reason="needs os.fork")
@@ -41,9 +42,13 @@ def test_an_error_in_the_child_is_raised_by_wait():
     r.wait()  # nothing pending any more
 
 
-def test_a_child_that_dies_without_answering_is_redone_in_the_parent(caplog):
+def test_a_child_that_dies_without_answering_is_redone_in_the_parent(monkeypatch):
     parent = os.getpid()
     got = []
+    # The warning is read off the module's logger itself: an earlier test of the suite may have
+    # configured the workbench loggers not to propagate to pytest's root-level capture.
+    warnings: list[str] = []
+    monkeypatch.setattr(background.log, "warning", lambda msg, *args: warnings.append(msg % args if args else msg))
 
     def work():
         if os.getpid() != parent:
@@ -54,7 +59,7 @@ def test_a_child_that_dies_without_answering_is_redone_in_the_parent(caplog):
     r.submit(work, got.append)
     r.wait()
     assert got == ["done here"]
-    assert "ended without a result" in caplog.text
+    assert any("ended without a result" in w for w in warnings)
 
 
 def test_disabled_runs_at_once_in_the_parent(monkeypatch):
