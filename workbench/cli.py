@@ -29,7 +29,7 @@ def _progress(args):
     if args.quiet:
         return Progress()
     if os.environ.get("CI") or not sys.stderr.isatty():
-        return HeartbeatProgress(sys.stderr)  # a log, a pipe, CI: a line at least every 30 s (WORKBENCH_HEARTBEAT_SECONDS)
+        return HeartbeatProgress(sys.stderr)  # a log, a pipe, CI: a line every 25 s (WORKBENCH_HEARTBEAT_SECONDS)
     return RichProgress()
 
 

@@ -10,8 +10,8 @@ records the wall time, whether the stage's estimate line and a heartbeat appeare
 silence between two lines. Writes ``reports/bench/regcls_2000.json``.
 
 Pass (issue #22): wall <= 180 s, the estimate line printed before the fits, a heartbeat seen (unless
-the whole run is shorter than one heartbeat interval), no silence over 30 s (+2 s of slack for line
-buffering). The machine load (``os.getloadavg``) is recorded before and after and sampled every 5 s
+the whole run is shorter than one heartbeat interval), no silence over 30 s (the
+heartbeat comes every 25 s). The machine load (``os.getloadavg``) is recorded before and after and sampled every 5 s
 during the run (max and mean): timings on a shared machine are indicative only. The stage's seconds
 from the run manifest sit beside its estimate.
 """
@@ -33,7 +33,7 @@ import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "reports" / "bench"
-LIMIT_S, SILENCE_S, HEARTBEAT_S = 180.0, 32.0, 30.0
+LIMIT_S, SILENCE_S, HEARTBEAT_S = 180.0, 30.0, 25.0
 
 STUDY = """name: regcls_{rows}
 description: generated {rows}-row, {features}-feature regression-vs-classification study (bench_regcls_2000.py)

@@ -53,7 +53,7 @@ def test_interval_from_the_environment_and_a_beat_between_stages(monkeypatch):
     assert any("working (" in ln for ln in out.getvalue().splitlines())
     for bad in ("", "abc", "-1"):
         monkeypatch.setenv(HEARTBEAT_ENV, bad)
-        assert heartbeat_interval() == 30.0
+        assert heartbeat_interval() == 25.0
 
 
 def test_estimate_line_and_heartbeat_inside_one_long_call():

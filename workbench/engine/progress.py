@@ -30,7 +30,12 @@ from typing import TextIO
 HEARTBEAT_ENV = "WORKBENCH_HEARTBEAT_SECONDS"
 
 
-def heartbeat_interval(default: float = 30.0) -> float:
+#: Default seconds between heartbeat lines: 25, so that with a busy machine's scheduling delay no
+#: silence off a terminal exceeds 30 s (issue #22; at 30 s one measured silence was 30.5 s).
+DEFAULT_HEARTBEAT_S = 25.0
+
+
+def heartbeat_interval(default: float = DEFAULT_HEARTBEAT_S) -> float:
     """Seconds between heartbeat lines: ``WORKBENCH_HEARTBEAT_SECONDS`` when set to a positive number, else ``default``."""
     raw = os.environ.get(HEARTBEAT_ENV, "").strip()
     try:
@@ -90,7 +95,7 @@ class HeartbeatProgress(Progress):
     ----------
     stream : file-like, default sys.stderr
     interval : float or None, default None
-        Longest silence, in seconds; None: :func:`heartbeat_interval` (30, or ``WORKBENCH_HEARTBEAT_SECONDS``).
+        Longest silence, in seconds; None: :func:`heartbeat_interval` (25, or ``WORKBENCH_HEARTBEAT_SECONDS``).
     """
 
     def __init__(self, stream: TextIO | None = None, interval: float | None = None) -> None:
