@@ -115,9 +115,24 @@ def manifest_stages(home: Path, study: str) -> dict:
             "stages": {s["name"]: {"seconds": s["seconds"], "cache_hit": s["cache_hit"]} for s in m.get("stages", [])}}
 
 
-#: Issue #17's budget: the nested estimate may cost at most half of the rest of its study (the study
-#: with it at most 1.5x the study without it), measured in the same cold run.
-NESTED_RATIO_BUDGET = 0.5
+#: Issue #17's budget: ``make report`` cold with the nested estimates at most 1.5x the same work
+#: without them -- measured side by side in one cold run as the run-all wall time over that wall time
+#: minus every study's ``nested_estimate`` seconds. Per study, nested / rest is printed beside it
+#: (0.5 there would be the same bound study by study; it is shown, not required).
+REPORT_NESTED_BUDGET = 1.5
+NESTED_RATIO_BUDGET = REPORT_NESTED_BUDGET - 1.0
+
+
+def report_nested_ratio(cold: dict) -> dict | None:
+    """Cold ``run-all`` wall seconds over the same seconds without the studies' nested estimates."""
+    nested = sum(float(r["nested_ratio"]["nested_s"]) for r in cold.get("studies", {}).values()
+                 if r.get("nested_ratio"))
+    if nested == 0.0:
+        return None
+    wall = float(cold["wall_s"])
+    ratio = wall / (wall - nested) if wall > nested else float("inf")
+    return {"wall_s": wall, "nested_s": round(nested, 2), "ratio": round(ratio, 3),
+            "budget": REPORT_NESTED_BUDGET, "within_budget": bool(ratio <= REPORT_NESTED_BUDGET)}
 
 
 def nested_ratio(rec: dict) -> dict | None:
@@ -167,6 +182,7 @@ def main(argv: list[str] | None = None) -> dict:
             phases["cold"]["studies"] = {names[p]: manifest_stages(home, names[p]) for p in studies}
             for rec in phases["cold"]["studies"].values():
                 rec["nested_ratio"] = nested_ratio(rec)
+            phases["cold"]["report_nested_ratio"] = report_nested_ratio(phases["cold"])
         print("warm: run-all again ...", flush=True)
         phases["warm"] = run_cli(["run-all", *rel, "--out", str(reports)], env)
         phases["warm"]["studies"] = {names[p]: manifest_stages(home, names[p]) for p in studies}
@@ -200,7 +216,12 @@ def main(argv: list[str] | None = None) -> dict:
             cells = "  ".join(f"{s} {v['seconds']:.1f}{'' if not v['cache_hit'] else '(hit)'}" for s, v in stages.items())
             print(f"  {study:<30} total {rec.get('total_seconds') or 0:7.1f}  {cells}")
     if "cold" in phases:
-        print(f"\nnested_estimate / rest of the study (cold; issue #17 budget <= {NESTED_RATIO_BUDGET}):")
+        t = phases["cold"].get("report_nested_ratio")
+        if t is not None:
+            print(f"\nmake report cold with / without the nested estimates (issue #17 budget <= {REPORT_NESTED_BUDGET}): "
+                  f"{t['wall_s']:.1f} s / {t['wall_s'] - t['nested_s']:.1f} s = {t['ratio']:.2f}  "
+                  f"{'ok' if t['within_budget'] else 'OVER'}")
+        print(f"nested_estimate / rest of the study (cold; shown per study, {NESTED_RATIO_BUDGET} would be the same bound):")
         for study, rec in phases["cold"]["studies"].items():
             r = rec.get("nested_ratio")
             if r is not None:
