@@ -4,7 +4,12 @@ import numpy as np
 import pytest
 
 from workbench.evaluation.fold_scoring import _codes
-from workbench.stats.metrics import UNDEFINED_KAPPA, classification_scores, scores_from_confusion
+from workbench.stats.metrics import (
+    UNDEFINED_KAPPA,
+    classification_scores,
+    confusion_from_codes,
+    scores_from_confusion,
+)
 
 
 def test_codes_index_labels_and_mark_strangers():
@@ -22,8 +27,7 @@ def test_confusion_from_codes_gives_classification_scores(seed):
     k = int(rng.integers(1, 5))  # some folds hold only a few of the classes
     y = np.asarray(labels, object)[rng.integers(0, k, n)]
     p = np.asarray(labels, object)[rng.integers(0, 4, n)]
-    t, c = _codes(y, labels).astype(np.int64), _codes(p, labels).astype(np.int64)
-    cm = np.bincount(t * 4 + c, minlength=16).reshape(4, 4)
+    cm = confusion_from_codes(_codes(y, labels), _codes(p, labels), 4)
     fast = scores_from_confusion(cm, kappa_undefined=UNDEFINED_KAPPA)
     slow = classification_scores(y, p, labels, kappa_undefined=UNDEFINED_KAPPA)
     assert fast.keys() == slow.keys()

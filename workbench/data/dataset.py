@@ -75,7 +75,15 @@ class Dataset:
     @cached_property
     def sorted_label_codes(self) -> tuple[np.ndarray, np.ndarray]:
         """``(codes, decode)``: ``y`` as indices into its sorted distinct values (``np.unique``'s
-        inverse), computed once per dataset -- a wrapper search cross-validates hundreds of times."""
+        inverse), computed once per dataset -- a wrapper search cross-validates hundreds of times.
+
+        The cross-validation loop fits scikit-learn classifiers on these codes: they encode labels
+        with ``np.unique`` (sorted) on every fit, which on string labels is a large part of a small
+        tree's fit, and an object array cannot be memory-mapped by joblib (it would be pickled into
+        every work item). Codes of the sorted labels encode to the same class indices, so the fitted
+        model, its random draws and its predictions are identical; predictions are decoded back to
+        labels with ``decode`` in the worker.
+        """
         decode, codes = np.unique(self.y, return_inverse=True)
         codes = codes.astype(np.int16 if len(decode) < 2**15 else np.int64)
         codes.flags.writeable = False

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 from sklearn.ensemble import RandomForestClassifier, RandomForestRegressor
 
 __all__ = ["OneDALRandomForestClassifier", "OneDALRandomForestRegressor"]
@@ -57,7 +56,6 @@ class OneDALRandomForestClassifier(RandomForestClassifier):
 
         fast = FastForest(**self.get_params()).fit(X, y, sample_weight=sample_weight)
         _copy_fitted(self, fast, _SHARED + _CLASSIFIER)
-        self.classes_ = np.asarray(self.classes_)
         return self
 
 

@@ -25,7 +25,6 @@ from workbench.evaluation.fold_fit import (
     FitJob,
     FitPlan,
     describe_fit,
-    fit_target,
     fold_seed,
     model_matrix,
     run_fit_job,
@@ -81,8 +80,7 @@ def _plan(spec, dataset, splits: Splits, seed: int, features, folds, matrices: d
         encode = dataset.task == "classification"
         key = "codes" if (encode and spec.task == "classification" and spec.name not in OWN_ESTIMATORS) else "raw"
         if key not in targets:
-            encoded = dataset.sorted_label_codes if key == "codes" and hasattr(dataset, "sorted_label_codes") else None
-            targets[key] = fit_target(spec, y_fit, encode, encoded)
+            targets[key] = dataset.sorted_label_codes if key == "codes" else (y_fit, None)
         fit_y, decode = targets[key]
         ykind = key
     fold_ids = tuple(range(len(splits.folds))) if folds is None else tuple(folds)

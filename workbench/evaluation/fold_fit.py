@@ -29,7 +29,7 @@ class FitJob:
     seed: int
     n_classes: int
     decode: np.ndarray | None = None
-    """Sorted class labels when ``y_fit`` holds their integer codes (see :func:`fit_target`)."""
+    """Sorted class labels when ``y_fit`` holds their integer codes (see :attr:`~workbench.data.dataset.Dataset.sorted_label_codes`)."""
     classes: tuple[str, ...] | None = None
     """Declared class order (ZeroR/OneR tie-breaks, see :func:`build_model`)."""
     window: tuple[int, int] | None = None
@@ -79,25 +79,6 @@ def run_fit_job(job: FitJob) -> tuple[np.ndarray, float, float]:
 #: The workbench's own classifiers: their tie-breaks may depend on the label values, so they are
 #: fitted on the labels themselves rather than on integer codes.
 OWN_ESTIMATORS: tuple[str, ...] = ("zero_r", "one_r")
-
-
-def fit_target(spec: ModelSpec, y_fit: np.ndarray, encode: bool,
-               encoded: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray | None]:
-    """``(y, decode)``: scikit-learn classifiers get integer codes of the sorted labels.
-
-    scikit-learn classifiers encode labels with ``np.unique`` (sorted) on every fit; on string
-    labels that is a large part of a small tree's fit, and an object array cannot be memory-mapped
-    by joblib (it is pickled into every work item). Codes of the sorted labels are encoded to the
-    same class indices, so the fitted model, its random draws and its predictions are identical;
-    predictions are decoded back to labels in the worker. ``encoded``: that encoding of ``y_fit``
-    when the caller already has it (:attr:`~workbench.data.dataset.Dataset.sorted_label_codes`).
-    """
-    if not encode or spec.task != "classification" or spec.name in OWN_ESTIMATORS:
-        return y_fit, None
-    if encoded is not None:
-        return encoded
-    decode, codes = np.unique(y_fit, return_inverse=True)
-    return codes.astype(np.int16 if len(decode) < 2**15 else np.int64), decode
 
 
 def model_matrix(spec: ModelSpec, dataset, features: tuple[str, ...]

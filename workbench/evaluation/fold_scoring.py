@@ -18,6 +18,7 @@ from workbench.evaluation.fold_scores import FoldScores
 from workbench.stats.metrics import (
     UNDEFINED_KAPPA,
     classification_scores,
+    confusion_from_codes,
     regression_scores,
     scores_from_confusion,
 )
@@ -99,9 +100,8 @@ def score_folds(plan: FitPlan, outputs: list, dataset, splits: Splits) -> FoldSc
                 t = true_codes[fold.test]
                 if (codes < 0).any() or (t < 0).any():  # a value outside the labels: the metric names it
                     scores = classification_scores(y_true[fold.test], pred, labels, kappa_undefined=UNDEFINED_KAPPA)
-                else:  # the confusion matrix from the codes (classification_scores without re-encoding)
-                    k = len(labels)
-                    cm = np.bincount(t.astype(np.int64) * k + codes.astype(np.int64), minlength=k * k).reshape(k, k)
+                else:  # classification_scores without encoding the labels again
+                    cm = confusion_from_codes(t, codes, len(labels))
                     scores = scores_from_confusion(cm, kappa_undefined=UNDEFINED_KAPPA)
             oof[fold.repeat, fold.test] = codes
         else:

@@ -120,7 +120,12 @@ def confusion_matrix(y_true: ArrayLike, y_pred: ArrayLike, labels: Sequence) -> 
         )
     if t.size == 0:
         raise UserError("parameters 'y_true' and 'y_pred': expected at least one case, got none")
-    k = sorted_lab.size
+    return confusion_from_codes(t, p, sorted_lab.size)
+
+
+def confusion_from_codes(true_codes: np.ndarray, pred_codes: np.ndarray, k: int) -> np.ndarray:
+    """Confusion matrix of class indices in ``range(k)`` (already checked): ``C[i, j]`` = #(true i, predicted j)."""
+    t, p = np.asarray(true_codes, np.int64), np.asarray(pred_codes, np.int64)
     return np.bincount(t * k + p, minlength=k * k).reshape(k, k)
 
 
