@@ -1,0 +1,117 @@
+"""C45Classifier against the real Weka 3.6.14 J48 (defaults -C 0.25 -M 2), row by row.
+
+Skipped with a reason without java/javac/weka.jar (``make weka``); all Weka jobs of a test run in
+one JVM (``tests/fixtures/weka/WekaBatch.java`` through ``golden.run_weka``). Each case trains
+both on the same ARFF rows (the workbench reads the numbers back from the ARFF Weka reads), then
+compares the tree size, the number of leaves and the predicted class of every test row.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.selection._weka_checks import golden
+from workbench.estimators.c45 import C45Classifier
+
+REASON = golden.java_available()
+pytestmark = [pytest.mark.weka, pytest.mark.skipif(REASON is not None, reason=REASON or "")]
+
+J48 = "weka.classifiers.trees.J48"
+
+
+def _write_arff(path: Path, X: np.ndarray, y: np.ndarray, classes: tuple[str, ...]) -> Path:
+    header = ["@relation c45"] + [f"@attribute x{j} numeric" for j in range(X.shape[1])]
+    header += ["@attribute class {" + ",".join(classes) + "}", "@data"]
+    rows = [",".join(repr(float(v)) for v in row) + f",{label}" for row, label in zip(X, y, strict=True)]
+    path.write_text("\n".join(header + rows) + "\n")
+    return path
+
+
+def _read_arff(path: Path) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+    lines = path.read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.strip().upper() == "@DATA") + 1
+    nominal = next(line for line in lines[:start] if "{" in line)
+    classes = tuple(c.strip() for c in nominal[nominal.index("{") + 1:nominal.index("}")].split(","))
+    cells = [line.split(",") for line in lines[start:] if line.strip()]
+    return np.array([[float(v) for v in c[:-1]] for c in cells]), np.array([c[-1].strip() for c in cells]), classes
+
+
+def _weka_j48(cases: list[tuple[Path, Path]]) -> list[tuple[list[str], int, int]]:
+    """Weka's predicted labels, tree size and leaves for each (train, test) pair."""
+    jobs = []
+    for i, (train, test) in enumerate(cases):
+        jobs.append((f"{i}|tree", "classifier", J48, "-t", str(train), "-T", str(test)))
+        jobs.append((f"{i}|pred", "classifier", J48, "-t", str(train), "-T", str(test), "-p", "0"))
+    try:
+        out = golden.run_weka(jobs)
+    except subprocess.CalledProcessError as exc:
+        pytest.fail(f"Weka could not run: {exc.stderr[-2000:]}")
+    results = []
+    for i in range(len(cases)):
+        tree, pred = out[f"{i}|tree"], out[f"{i}|pred"]
+        labels = re.findall(r"^\s*\d+\s+\d+:\S+\s+\d+:(\S+)", pred, re.M)
+        size = int(re.search(r"Size of the tree :\s*(\d+)", tree).group(1))
+        leaves = int(re.search(r"Number of Leaves\s*:\s*(\d+)", tree).group(1))
+        results.append((labels, size, leaves))
+    return results
+
+
+def _generated(seed: int, n: int, decimals: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    X = np.round(rng.normal(size=(n, 3)), decimals)
+    code = (X[:, 0] + 0.7 * rng.normal(size=n) > 0).astype(int) + (X[:, 1] + 0.5 * rng.normal(size=n) > 0.8)
+    return X, np.array(["a", "b", "c"])[code]
+
+
+# (seed, rows, decimals): decimals=1 gives many tied values, 6 almost none
+GENERATED = [(0, 300, 3), (1, 2000, 3), (2, 1500, 1), (3, 600, 6)]
+
+
+def test_generated_tables_match_weka_row_by_row(tmp_path):
+    cases, ours = [], []
+    for seed, n, decimals in GENERATED:
+        X, y = _generated(seed, n, decimals)
+        cut = int(0.7 * n)
+        train = _write_arff(tmp_path / f"train{seed}.arff", X[:cut], y[:cut], ("a", "b", "c"))
+        test = _write_arff(tmp_path / f"test{seed}.arff", X[cut:], y[cut:], ("a", "b", "c"))
+        Xtr, ytr, classes = _read_arff(train)
+        Xte, _, _ = _read_arff(test)
+        model = C45Classifier(class_order=classes).fit(Xtr, ytr)
+        ours.append((list(model.predict(Xte)), model.tree_size_, model.n_leaves_))
+        cases.append((train, test))
+    weka = _weka_j48(cases)
+    for (seed, n, decimals), mine, theirs in zip(GENERATED, ours, weka, strict=True):
+        assert len(theirs[0]) == len(mine[0]) == n - int(0.7 * n)
+        assert mine == theirs, f"seed {seed}: ours size/leaves {mine[1:]}, Weka {theirs[1:]}"
+
+
+@pytest.mark.slow
+def test_single_wheel_folds_match_weka(tmp_path):
+    """3 folds (10-fold stratified, seed 0) of the default single-wheel table: 11.3k training rows."""
+    from sklearn.model_selection import StratifiedKFold
+
+    from workbench.data.export import export_dataset
+    from workbench.data.sources import load_dataset
+    from workbench.study import load_study
+
+    root = Path(__file__).resolve().parents[2]
+    ds = load_dataset(load_study(root / "pipelines" / "single_wheel_slip.yaml"))
+    table = export_dataset(ds, tmp_path / "single_wheel.arff", include_group=False, relation="single_wheel_slip")
+    X, y, classes = _read_arff(table)
+    folds = list(StratifiedKFold(n_splits=10, shuffle=True, random_state=0).split(X, y))[:3]
+    cases, ours = [], []
+    for k, (tr, te) in enumerate(folds):
+        cases.append((_write_arff(tmp_path / f"tr{k}.arff", X[tr], y[tr], classes),
+                      _write_arff(tmp_path / f"te{k}.arff", X[te], y[te], classes)))
+        model = C45Classifier(class_order=classes).fit(X[tr], y[tr])
+        ours.append((model.predict(X[te]), model.tree_size_, model.n_leaves_))
+    weka = _weka_j48(cases)
+    same = sum(int(np.sum(mine[0] == np.array(theirs[0]))) for mine, theirs in zip(ours, weka, strict=True))
+    total = sum(len(te) for _, te in folds)
+    assert same / total >= 0.995, f"{same} of {total} test rows predicted as Weka does"
+    assert [m[1:] for m in ours] == [w[1:] for w in weka]
