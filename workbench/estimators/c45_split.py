@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.special import ndtri
@@ -155,15 +156,20 @@ class NumericSplit:
     n_left: int
 
 
+def n_log_n_table(n: int) -> np.ndarray:
+    """``k ln k`` for ``k = 0 .. n`` (Weka caches the same values for whole counts)."""
+    k = np.arange(n + 1, dtype=np.float64)
+    return n_log_n(k)
+
+
 def best_numeric_split(values: np.ndarray, codes: np.ndarray, n_classes: int, min_obj: int) -> NumericSplit | None:
     """Search every cut point of one column at once (``C45Split.handleNumericAttribute``).
 
-    The column is sorted once; cumulative class counts give every cut's two class distributions.
     A cut lies between adjacent sorted values more than 1e-5 apart; it is *valid* when both sides
     hold at least ``max(min_obj, min(25, 0.1 N / n_classes))`` instances. The kept cut is the one
     Weka's left-to-right scan keeps (a later cut replaces the best only when its gain is larger by
     more than 1e-6); its gain is then reduced by ``log2(n_valid) / N`` (MDL correction), and a
-    non-positive result means no split.
+    result below 1e-6 means no split.
 
     Parameters
     ----------
@@ -181,7 +187,22 @@ def best_numeric_split(values: np.ndarray, codes: np.ndarray, n_classes: int, mi
     NumericSplit or None
         ``None`` when the column offers no useful split.
     """
-    n = len(values)
+    order = np.argsort(values, kind="stable")
+    codes = np.asarray(codes, dtype=np.intp)
+    total = np.bincount(codes, minlength=n_classes)
+    return best_sorted_split(values[order], codes[order], n_classes, min_obj, n_log_n_table(len(values)),
+                             total, prior_entropy(total.astype(np.float64)))
+
+
+def best_sorted_split(v: np.ndarray, codes: np.ndarray, n_classes: int, min_obj: int, nlogn: np.ndarray,
+                      total: np.ndarray, prior: float) -> NumericSplit | None:
+    """:func:`best_numeric_split` on a column already sorted (``codes`` in the same order).
+
+    ``nlogn`` is :func:`n_log_n_table` of at least ``len(v)``: the entropy terms are looked up,
+    not recomputed, at every cut (the cumulative class counts are whole numbers). ``total`` is
+    the node's class counts (whole numbers) and ``prior`` their :func:`prior_entropy`.
+    """
+    n = len(v)
     min_split = 0.1 * n / n_classes
     if min_split - min_obj < SMALL or min_split <= min_obj:
         min_split = float(min_obj)
@@ -189,50 +210,62 @@ def best_numeric_split(values: np.ndarray, codes: np.ndarray, n_classes: int, mi
         min_split = 25.0
     if 2 * min_split - n > SMALL:
         return None
-    order = np.argsort(values, kind="stable")
-    v = values[order]
-    onehot = np.zeros((n, n_classes))
-    onehot[np.arange(n), codes[order]] = 1.0
-    cum = np.cumsum(onehot, axis=0)
-    total = cum[-1]
     # candidate cut i (1 <= i < n): rows [0, i) left, [i, n) right
     cut = np.flatnonzero(v[:-1] + CUT_GAP < v[1:]) + 1
-    n_left = cut.astype(np.float64)
-    n_right = n - n_left
-    valid = ((min_split - n_left < SMALL) | (n_left >= min_split)) & ((min_split - n_right < SMALL) | (n_right >= min_split))
-    cut = cut[valid]
+    lo = int(math.ceil(min_split - SMALL))  # grOrEq(size, min_split) for whole sizes
+    cut = cut[(cut >= lo) & (n - cut >= lo)]
     n_valid = len(cut)
     if n_valid == 0:
         return None
-    left = cum[cut - 1]
-    bags = np.stack([left, total - left], axis=1)
-    gains = info_gain(bags, prior_entropy(total))
+    # newEnt, accumulated bag by bag and class by class as Weka does
+    left = [np.cumsum(codes == c)[cut - 1] for c in range(n_classes)]
+    acc = np.zeros(n_valid)
+    for c in range(n_classes):
+        acc += nlogn[left[c]]
+    acc -= nlogn[cut]
+    for c in range(n_classes):
+        acc += nlogn[total[c] - left[c]]
+    acc -= nlogn[n - cut]
+    numerator = prior - (-(acc / LOG2))
+    gains = numerator / n
+    gains[np.abs(numerator) < SMALL] = 0.0
     pick = _weka_scan_max(gains)
     if pick < 0:
-        best_gain = 0.0
-    else:
-        best_gain = float(gains[pick])
-    corrected = best_gain - math.log2(n_valid) / n
-    if corrected - 0.0 < SMALL or pick < 0:
+        return None
+    corrected = float(gains[pick]) - math.log2(n_valid) / n
+    if corrected - 0.0 < SMALL:
         return None
     s = int(cut[pick]) - 1  # last row of the left branch
     threshold = (v[s + 1] + v[s]) / 2
     if threshold == v[s + 1]:
         threshold = v[s]
-    sizes = np.array([s + 1, n - s - 1], dtype=np.float64)
-    return NumericSplit(gain=corrected, ratio=gain_ratio(sizes, corrected), threshold=float(threshold), n_left=s + 1)
+    # gain ratio (GainRatioSplitCrit, no unknowns): split info from the whole bag sizes
+    info = (-float(nlogn[s + 1]) - float(nlogn[n - s - 1]) - 0.0 + float(nlogn[n])) / LOG2
+    ratio = 0.0 if abs(info) < SMALL else corrected / (info / n)
+    return NumericSplit(gain=corrected, ratio=ratio, threshold=float(threshold), n_left=s + 1)
+
+
+@lru_cache(maxsize=16)
+def _z(cf: float) -> float:
+    return float(ndtri(1 - cf))
 
 
 def _weka_scan_max(gains: np.ndarray) -> int:
     """Index Weka's scan keeps: start at 0, replace the best when ``g > best + 1e-6``; -1 if none.
 
-    Only strict running maxima can be kept, and in an increasing run where every step exceeds
-    1e-6 each one is; the Python loop covers only the records after the first smaller step.
+    The kept value is within 1e-6 of the maximum (a larger one would have replaced it), so a
+    maximum with no other gain that close is the answer. Otherwise: only strict running maxima
+    can be kept, and in an increasing run where every step exceeds 1e-6 each one is; the Python
+    loop covers only the records after the first smaller step.
     """
+    top = float(gains.max())
+    if top <= SMALL:
+        return -1
+    near = np.flatnonzero(gains >= top - 2 * SMALL)
+    if len(near) == 1:
+        return int(near[0])
     prev_max = np.concatenate(([0.0], np.maximum.accumulate(gains)[:-1]))
     records = np.flatnonzero(gains > np.maximum(prev_max, 0.0))
-    if len(records) == 0:
-        return -1
     rec = gains[records]
     steps = np.diff(np.concatenate(([0.0], rec)))
     small = np.flatnonzero(steps <= SMALL)
@@ -280,7 +313,7 @@ def added_errors(n: float, e: float, confidence: float) -> float:
         return base + e * (added_errors(n, 1, confidence) - base)
     if e + 0.5 >= n:
         return max(n - e, 0.0)
-    z = float(ndtri(1 - cf))
+    z = _z(cf)
     f = (e + 0.5) / n
     r = (f + (z * z) / (2 * n) + z * math.sqrt((f / n) - (f * f / n) + (z * z / (4 * n * n)))) / (1 + (z * z) / n)
     return (r * n) - e

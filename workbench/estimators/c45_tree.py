@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from workbench.estimators.c45_split import SMALL, added_errors, best_numeric_split
+from workbench.estimators.c45_split import SMALL, added_errors, best_sorted_split, n_log_n_table, prior_entropy
 
 
 @dataclass
@@ -48,6 +48,8 @@ class Node:
         Empty for a leaf.
     empty : bool
         Weka's ``m_isEmpty``: a leaf grown from no instance (its parent's distribution answers).
+    estimate : float or None
+        Cached pessimistic error estimate of the node as a leaf (``None``: not computed yet).
     """
 
     rows: np.ndarray
@@ -56,6 +58,7 @@ class Node:
     threshold: float = 0.0
     children: list[Node] = field(default_factory=list)
     empty: bool = False
+    estimate: float | None = None
 
     @property
     def is_leaf(self) -> bool:
@@ -67,17 +70,14 @@ def _counts(codes: np.ndarray, n_classes: int) -> np.ndarray:
 
 
 def _n_incorrect(counts: np.ndarray) -> float:
-    # Distribution.maxClass: the first class whose count exceeds the running max by > 1e-6
-    best, top = 0, 0.0
-    for c, value in enumerate(counts):
-        if value - top > SMALL:
-            best, top = c, value
-    return float(counts.sum() - counts[best])
+    # Distribution.maxClass keeps the first class exceeding the running max by > 1e-6; for whole
+    # counts (no instance weights here) that is the first maximum.
+    return float(counts.sum() - counts.max())
 
 
 @dataclass(frozen=True)
 class GrowSettings:
-    """What growing needs besides the rows: the data, the sorted columns and ``-M``."""
+    """What growing needs besides the rows: the data, each column's sorted values and ``-M``."""
 
     X: np.ndarray
     codes: np.ndarray
@@ -87,32 +87,45 @@ class GrowSettings:
 
 
 def grow(settings: GrowSettings, rows: np.ndarray) -> Node:
-    """Grow the unpruned tree on ``rows`` (``ClassifierTree.buildTree``, iteratively)."""
-    root = Node(rows=rows, counts=_counts(settings.codes[rows], settings.n_classes))
-    stack = [root]
+    """Grow the unpruned tree on ``rows`` (``ClassifierTree.buildTree``, iteratively).
+
+    Each column is sorted once, at the root; a split partitions every column's sorted row order
+    (stably), so no node sorts again.
+    """
+    X, codes, k = settings.X, settings.codes, settings.n_classes
+    nlogn = n_log_n_table(len(rows))
+    order = [rows[np.argsort(X[rows, j], kind="stable")] for j in range(X.shape[1])]
+    root = Node(rows=rows, counts=_counts(codes[rows], k))
+    stack = [(root, order)]
     while stack:
-        node = stack.pop()
-        split = _select(settings, node)
+        node, order = stack.pop()
+        split = _select(settings, node, order, nlogn)
         if split is None:
             node.empty = abs(float(node.counts.sum())) < SMALL
             continue
         node.feature, node.threshold = split
-        go_left = settings.X[node.rows, node.feature] <= node.threshold
-        for part in (node.rows[go_left], node.rows[~go_left]):
-            child = Node(rows=part, counts=_counts(settings.codes[part], settings.n_classes))
+        sides: list[list[np.ndarray]] = [[], []]
+        for j, sorted_rows in enumerate(order):
+            go_left = X[sorted_rows, node.feature] <= node.threshold
+            sides[0].append(sorted_rows[go_left])
+            sides[1].append(sorted_rows[~go_left])
+        for side in sides:
+            child = Node(rows=side[0], counts=_counts(codes[side[0]], k))
             node.children.append(child)
-        stack.extend(node.children)
+            stack.append((child, side))
     return root
 
 
-def _select(settings: GrowSettings, node: Node) -> tuple[int, float] | None:
+def _select(settings: GrowSettings, node: Node, order: list[np.ndarray], nlogn: np.ndarray) -> tuple[int, float] | None:
     """``C45ModelSelection.selectModel`` for numeric columns without missing values."""
     total = float(node.counts.sum())
     if 2 * settings.min_obj - total > SMALL or abs(total - node.counts.max()) < SMALL:
         return None
-    codes = settings.codes[node.rows]
-    splits = [best_numeric_split(settings.X[node.rows, j], codes, settings.n_classes, settings.min_obj)
-              for j in range(settings.X.shape[1])]
+    X, codes = settings.X, settings.codes
+    whole = node.counts.astype(np.intp)
+    prior = prior_entropy(node.counts)
+    splits = [best_sorted_split(X[rows, j], codes[rows], settings.n_classes, settings.min_obj, nlogn, whole, prior)
+              for j, rows in enumerate(order)]
     found = [s for s in splits if s is not None]
     if not found:
         return None
@@ -168,7 +181,9 @@ def estimated_errors_for(counts: np.ndarray, confidence: float) -> float:
 def estimated_errors(node: Node, confidence: float) -> float:
     """Pessimistic errors of the subtree: the sum over its leaves (``getEstimatedErrors``)."""
     if node.is_leaf:
-        return estimated_errors_for(node.counts, confidence)
+        if node.estimate is None:  # cached until redistribute changes the counts
+            node.estimate = estimated_errors_for(node.counts, confidence)
+        return node.estimate
     return sum(estimated_errors(child, confidence) for child in node.children)
 
 
@@ -186,6 +201,7 @@ def redistribute(node: Node, rows: np.ndarray, X: np.ndarray, codes: np.ndarray,
     """Send ``rows`` down the subtree and recompute every node's counts (``newDistribution``)."""
     node.rows = rows
     node.counts = _counts(codes[rows], n_classes)
+    node.estimate = None
     if node.is_leaf:
         if abs(float(node.counts.sum())) >= SMALL:
             node.empty = False
