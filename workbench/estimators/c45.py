@@ -29,7 +29,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from workbench.estimators._classes import encode_classes
-from workbench.estimators.c45_split import SMALL
+from workbench.estimators.c45_split import SMALL, goes_left
 from workbench.estimators.c45_tree import GrowSettings, Node, collapse, count_nodes, grow, prune
 
 
@@ -93,9 +93,7 @@ class C45Classifier(ClassifierMixin, BaseEstimator):
         self.classes_, codes = encode_classes(y, self.class_order)
         n_classes = len(self.classes_)
         codes = np.asarray(codes, dtype=np.intp)
-        columns = tuple(np.unique(X[:, j]) for j in range(X.shape[1]))
-        settings = GrowSettings(X=X, codes=codes, n_classes=n_classes, min_obj=int(self.min_obj),
-                                sorted_columns=columns)
+        settings = GrowSettings(X=X, codes=codes, n_classes=n_classes, min_obj=int(self.min_obj))
         root = grow(settings, np.arange(len(y)))
         if self.collapse:
             collapse(root)
@@ -143,7 +141,7 @@ class C45Classifier(ClassifierMixin, BaseEstimator):
             inner = f >= 0
             rows, f = rows[inner], f[inner]
             here = node[rows]
-            go_left = X[rows, f] <= self.threshold_[here]
+            go_left = goes_left(X[rows, f], self.threshold_[here])
             node[rows] = np.where(go_left, self.left_[here], self.right_[here])
         return node
 

@@ -250,30 +250,64 @@ def _z(cf: float) -> float:
     return float(ndtri(1 - cf))
 
 
-def _weka_scan_max(gains: np.ndarray) -> int:
-    """Index Weka's scan keeps: start at 0, replace the best when ``g > best + 1e-6``; -1 if none.
+def goes_left(x: np.ndarray, threshold: float) -> np.ndarray:
+    """Rows that take the ``<=`` branch: ``Utils.smOrEq(x, threshold)`` (within 1e-6), as Weka routes them.
+
+    Parameters
+    ----------
+    x : ndarray
+        Values of the split column.
+    threshold : float
+        The split point.
+    """
+    return (x - threshold < SMALL) | (x <= threshold)
+
+
+def weka_split_point(column: np.ndarray, midpoint: float) -> float:
+    """The split point Weka 3.6 moves a threshold to (``C45Split.setSplitPoint``).
+
+    The training values ``v`` with ``smOrEq(v, midpoint)`` are scanned in *training order*,
+    starting from ``-Double.MAX_VALUE``; a value replaces the current one when ``gr`` it (larger by
+    more than 1e-6). For well-separated values this is the largest training value not above the
+    midpoint; closer than 1e-6 the scan order decides, as it does in Weka.
+
+    Parameters
+    ----------
+    column : ndarray of shape (n_train,)
+        The whole training column, in the order of the training rows.
+    midpoint : float
+        The threshold found at the node.
+    """
+    values = column[goes_left(column, midpoint)]
+    return float(values[_weka_scan_max(values, -np.finfo(np.float64).max)])
+
+
+def _weka_scan_max(gains: np.ndarray, start: float = 0.0) -> int:
+    """Index Weka's scan keeps: from ``start``, replace the best when ``g > best + 1e-6``; -1 if none.
 
     The kept value is within 1e-6 of the maximum (a larger one would have replaced it), so a
-    maximum with no other gain that close is the answer. Otherwise: only strict running maxima
-    can be kept, and in an increasing run where every step exceeds 1e-6 each one is; the Python
-    loop covers only the records after the first smaller step.
+    maximum with no other value that close (equal values aside) is the answer. Otherwise: only
+    strict running maxima can be kept, and in an increasing run where every step exceeds 1e-6
+    each one is; the Python loop covers only the records after the first smaller step.
     """
+    if len(gains) == 0:
+        return -1
     top = float(gains.max())
-    if top <= SMALL:
+    if top - start <= SMALL:
         return -1
     near = np.flatnonzero(gains >= top - 2 * SMALL)
-    if len(near) == 1:
+    if len(near) == 1 or bool(np.all(gains[near] == top)):
         return int(near[0])
-    prev_max = np.concatenate(([0.0], np.maximum.accumulate(gains)[:-1]))
-    records = np.flatnonzero(gains > np.maximum(prev_max, 0.0))
+    prev_max = np.concatenate(([start], np.maximum.accumulate(gains)[:-1]))
+    records = np.flatnonzero(gains > np.maximum(prev_max, start))
     rec = gains[records]
-    steps = np.diff(np.concatenate(([0.0], rec)))
+    steps = np.diff(np.concatenate(([start], rec)))
     small = np.flatnonzero(steps <= SMALL)
     if len(small) == 0:
         return int(records[-1])
-    start = int(small[0])  # records before it are all kept
-    best_i, best = (-1, 0.0) if start == 0 else (start - 1, float(rec[start - 1]))
-    for i in range(start, len(rec)):
+    first = int(small[0])  # records before it are all kept
+    best_i, best = (-1, start) if first == 0 else (first - 1, float(rec[first - 1]))
+    for i in range(first, len(rec)):
         if rec[i] - best > SMALL:
             best_i, best = i, float(rec[i])
     return -1 if best_i < 0 else int(records[best_i])

@@ -27,7 +27,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from workbench.estimators.c45_split import SMALL, added_errors, best_sorted_split, n_log_n_table, prior_entropy
+from workbench.estimators.c45_split import (
+    SMALL,
+    added_errors,
+    best_sorted_split,
+    goes_left,
+    n_log_n_table,
+    prior_entropy,
+    weka_split_point,
+)
 
 
 @dataclass
@@ -77,13 +85,12 @@ def _n_incorrect(counts: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class GrowSettings:
-    """What growing needs besides the rows: the data, each column's sorted values and ``-M``."""
+    """What growing needs besides the rows: the training data (in training order) and ``-M``."""
 
     X: np.ndarray
     codes: np.ndarray
     n_classes: int
     min_obj: int
-    sorted_columns: tuple[np.ndarray, ...]
 
 
 def grow(settings: GrowSettings, rows: np.ndarray) -> Node:
@@ -106,7 +113,7 @@ def grow(settings: GrowSettings, rows: np.ndarray) -> Node:
         node.feature, node.threshold = split
         sides: list[list[np.ndarray]] = [[], []]
         for j, sorted_rows in enumerate(order):
-            go_left = X[sorted_rows, node.feature] <= node.threshold
+            go_left = goes_left(X[sorted_rows, node.feature], node.threshold)
             sides[0].append(sorted_rows[go_left])
             sides[1].append(sorted_rows[~go_left])
         for side in sides:
@@ -139,10 +146,7 @@ def _select(settings: GrowSettings, node: Node, order: list[np.ndarray], nlogn: 
             best_j, best_ratio = j, s.ratio
     if best_j < 0 or abs(best_ratio) < SMALL:
         return None
-    column = settings.sorted_columns[best_j]
-    # setSplitPoint: the largest training value <= the midpoint
-    threshold = float(column[np.searchsorted(column, splits[best_j].threshold, side="right") - 1])
-    return best_j, threshold
+    return best_j, weka_split_point(settings.X[:, best_j], splits[best_j].threshold)
 
 
 def training_errors(node: Node) -> float:
@@ -192,7 +196,7 @@ def branch_errors(node: Node, rows: np.ndarray, X: np.ndarray, codes: np.ndarray
     """Pessimistic errors of the subtree if ``rows`` went down it (``getEstimatedErrorsForBranch``)."""
     if node.is_leaf:
         return estimated_errors_for(_counts(codes[rows], n_classes), confidence)
-    go_left = X[rows, node.feature] <= node.threshold
+    go_left = goes_left(X[rows, node.feature], node.threshold)
     return (branch_errors(node.children[0], rows[go_left], X, codes, n_classes, confidence)
             + branch_errors(node.children[1], rows[~go_left], X, codes, n_classes, confidence))
 
@@ -206,7 +210,7 @@ def redistribute(node: Node, rows: np.ndarray, X: np.ndarray, codes: np.ndarray,
         if abs(float(node.counts.sum())) >= SMALL:
             node.empty = False
         return
-    go_left = X[rows, node.feature] <= node.threshold
+    go_left = goes_left(X[rows, node.feature], node.threshold)
     redistribute(node.children[0], rows[go_left], X, codes, n_classes)
     redistribute(node.children[1], rows[~go_left], X, codes, n_classes)
 
