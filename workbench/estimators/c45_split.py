@@ -278,8 +278,31 @@ def weka_split_point(column: np.ndarray, midpoint: float) -> float:
     midpoint : float
         The threshold found at the node.
     """
-    values = column[goes_left(column, midpoint)]
-    return float(values[_weka_scan_max(values, -np.finfo(np.float64).max)])
+    values = np.where(goes_left(column, midpoint), column, -np.inf)  # -inf: never kept
+    top = float(values.max())
+    near = values[values >= top - 2 * SMALL]
+    if bool(np.all(near == top)):
+        return top
+    # The scan, block by block: a block whose maximum cannot replace the current value is
+    # skipped whole (a random training order keeps ~ln n values, so few blocks are entered).
+    size = 256
+    n_blocks = -(-len(values) // size)
+    padded = np.full(n_blocks * size, -np.inf)
+    padded[:len(values)] = values
+    block_max = padded.reshape(n_blocks, size).max(axis=1)
+    best = -float(np.finfo(np.float64).max)
+    for b in range(n_blocks):
+        if block_max[b] - best <= SMALL:
+            continue
+        block = padded[b * size:(b + 1) * size]
+        i = -1
+        while True:
+            later = np.flatnonzero(block[i + 1:] - best > SMALL)
+            if len(later) == 0:
+                break
+            i += 1 + int(later[0])
+            best = float(block[i])
+    return best
 
 
 def _weka_scan_max(gains: np.ndarray, start: float = 0.0) -> int:
