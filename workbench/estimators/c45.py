@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from numbers import Integral, Real
 
 import numpy as np
+import pandas as pd
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
@@ -147,7 +148,8 @@ class C45Classifier(ClassifierMixin, BaseEstimator):
 
     def predict_proba(self, X) -> np.ndarray:
         """Class distribution of the leaf each row reaches."""
-        return self.leaf_proba_[self.apply(X)]
+        leaves = self.apply(X)  # checks the fit first
+        return self.leaf_proba_[leaves]
 
     def predict(self, X):
         """The first class whose leaf probability exceeds the others by > 1e-6 (Weka's choice)."""
@@ -171,7 +173,7 @@ def _refuse_non_numeric(X) -> None:
     if dtypes is None or not hasattr(dtypes, "items"):
         return
     for name, dtype in dtypes.items():
-        if not (np.issubdtype(dtype, np.number) or np.issubdtype(dtype, np.bool_)):
+        if not (pd.api.types.is_numeric_dtype(dtype) or pd.api.types.is_bool_dtype(dtype)):
             raise ValueError(f"C45Classifier takes numeric features only; column {name!r} has dtype {dtype}")
 
 
