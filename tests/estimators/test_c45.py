@@ -180,3 +180,30 @@ def test_non_numeric_column_is_refused():
 def test_bad_parameters_are_named(params, message):
     with pytest.raises(ValueError, match=message):
         C45Classifier(**params).fit(np.arange(4.0)[:, None], [0, 0, 1, 1])
+
+
+# ---- the zoo key -----------------------------------------------------------------------------
+
+def test_zoo_c45_is_weka_j48_at_its_defaults_and_j48_is_unchanged():
+    from workbench.evaluation.models import ModelSpec, build_model
+
+    model = build_model("c45", n_features=2, classes=("low", "moderate", "high"))
+    assert isinstance(model, C45Classifier) and model.class_order == ("low", "moderate", "high")
+    assert (model.confidence, model.min_obj, model.subtree_raising, model.collapse) == (0.25, 2, True, True)
+    tuned = build_model(ModelSpec(name="c45", params={"min_obj": 5, "confidence": 0.1}), n_features=2)
+    assert (tuned.min_obj, tuned.confidence) == (5, 0.1)
+    assert build_model("j48", n_features=2).get_params()["min_samples_leaf"] == 2  # still the stand-in
+
+
+def test_zoo_c45_cross_validates_on_the_labels_in_declared_order():
+    from tests.conftest import make_toy_context
+    from workbench.evaluation.cross_validation import cross_validate
+
+    ctx = make_toy_context(n_splits=3, n_repeats=1)
+    ds = ctx.dataset
+    scores = cross_validate("c45", ds, ctx.splits, seed=0)
+    X = ds.frame.loc[:, list(ds.features)].to_numpy(dtype=np.float64)
+    for fold in ctx.splits.folds:
+        direct = C45Classifier(class_order=tuple(ds.classes)).fit(X[fold.train], ds.y[fold.train])
+        expected = np.array([list(scores.labels).index(c) for c in direct.predict(X[fold.test])])
+        assert scores.oof[0, fold.test].tolist() == expected.tolist()

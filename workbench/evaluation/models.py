@@ -8,6 +8,12 @@ estimator through ``set_params``. Defaults follow Weka where paper 001 used Weka
   at least 2 instances per leaf (Weka's -M 2). It is *not* Weka's J48: no gain ratio, no C4.5
   error-based pruning (confidence 0.25), no subtree raising, binary splits only. The zoo key stays
   ``j48`` so study files keep working; reports say what it is (:data:`STAND_INS`).
+- ``c45``: **C4.5 as Weka's J48 builds it** (``-C 0.25 -M 2``: gain ratio with the average-gain
+  filter, MDL-corrected binary numeric splits, error-based pruning with subtree raising;
+  :class:`~workbench.estimators.c45.C45Classifier`), numeric features, no missing values. Tunable
+  ``min_obj`` (``-M``) and ``confidence`` (``-C``). It is fitted on the labels with the study's
+  declared class order (:data:`~workbench.evaluation.fold_fit.OWN_ESTIMATORS`), so a tie between
+  classes at a leaf goes to the first declared class, as in Weka.
 - ``svm`` (SMO-like): Weka's SMO default is a linear (degree-1 polynomial) kernel, C = 1, on
   attributes normalised to [0, 1], pairwise multi-class: one liblinear hinge-loss SVM per pair
   of classes (:class:`~workbench.estimators.pairwise_svm.PairwiseLinearSVC`) after MinMaxScaler.
@@ -73,6 +79,12 @@ def _one_r(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
     return OneRClassifier()
 
 
+def _c45(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
+    from workbench.estimators.c45 import C45Classifier
+
+    return C45Classifier()
+
+
 def _pairwise_linear_svc(seed: int) -> BaseEstimator:
     from workbench.estimators.pairwise_svm import PairwiseLinearSVC
 
@@ -122,6 +134,7 @@ ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
         lambda p, k, s: DecisionTreeClassifier(criterion="entropy", min_samples_leaf=2, random_state=s),
         "classification",
     ),
+    "c45": (_c45, "classification"),
     "decision_tree": (lambda p, k, s: DecisionTreeClassifier(random_state=s), "classification"),
     "random_forest": (lambda p, k, s: OneDALRandomForestClassifier(n_estimators=100, random_state=s, n_jobs=1),
                       "classification"),
