@@ -207,3 +207,42 @@ def test_zoo_c45_cross_validates_on_the_labels_in_declared_order():
         direct = C45Classifier(class_order=tuple(ds.classes)).fit(X[fold.train], ds.y[fold.train])
         expected = np.array([list(scores.labels).index(c) for c in direct.predict(X[fold.test])])
         assert scores.oof[0, fold.test].tolist() == expected.tolist()
+
+
+# ---- a study that chooses c45 exports it -----------------------------------------------------
+
+@pytest.mark.slow
+def test_study_choosing_c45_exports_and_predicts_the_same(tmp_path, monkeypatch, capsys):
+    """``workbench export`` writes the chosen c45 as a .wbm (skops, allow-listed ``workbench.estimators``
+    class; no pickle); ``workbench predict`` then gives the refitted tree's predictions. ONNX export
+    has no converter for it and says so, naming the model."""
+    import yaml
+
+    from workbench.cli import main
+    from workbench.deploy.artefact import load_model
+
+    monkeypatch.chdir(tmp_path)
+    study = {
+        "name": "c45_export", "data": {"source": "simulated_single_wheel", "runs": 3},
+        "splits": {"protocol": "dev_cv_test", "n_splits": 3, "n_repeats": 1},
+        "stages": {"baselines": {"models": ["zero_r", "c45"]}, "significance": {}, "decision": {}},
+    }
+    path = tmp_path / "c45_export.yaml"
+    path.write_text(yaml.safe_dump(study))
+    assert main(["run", str(path), "-q"]) == 0
+    assert main(["export", str(path), "-q"]) == 0
+    artefact = tmp_path / "reports" / "c45_export" / "model.wbm"
+    deployed = load_model(artefact)
+    assert isinstance(deployed.estimator, C45Classifier)
+    assert deployed.manifest["spec"]["name"] == "c45"
+    X = np.random.default_rng(0).uniform([0, 0, 0, 0], [60, 2, 0.01, 1], size=(50, 4))
+    table = tmp_path / "rows.csv"
+    pd.DataFrame(X, columns=list(deployed.features)).to_csv(table, index=False)
+    out = tmp_path / "pred.csv"
+    assert main(["predict", str(artefact), "--input", str(table), "--output", str(out), "-q"]) == 0
+    predicted = pd.read_csv(out)
+    label_column = next(c for c in predicted.columns if predicted[c].astype(str).isin(deployed.classes).all())
+    assert predicted[label_column].astype(str).tolist() == [str(c) for c in deployed.estimator.predict(X)]
+    capsys.readouterr()
+    assert main(["export", str(path), "--format", "onnx", "-q"]) == 2
+    assert "model 'c45' (C45Classifier) cannot be exported to ONNX" in capsys.readouterr().err
