@@ -8,10 +8,13 @@ re-render <= 10 s, measured in one run):
 
 * **cold**: ``python -m workbench -q run-all pipelines/*.yaml --out <tmp>/reports`` with a fresh
   ``WORKBENCH_HOME`` (empty cache: data are simulated/loaded, every stage fits). Budget 300 s.
-* **warm**: the same command again (every stage is a cache hit; the reports are rendered again):
-  what a second ``make report`` costs. Budget 10 s.
+* **warm**: the same command again (every stage is a cache hit; a page whose results, settings
+  and code are unchanged is kept, as ``make`` keeps an up-to-date target --
+  :mod:`workbench.report.page_stamp` -- and the model file likewise): what a second
+  ``make report`` costs. Budget 10 s.
 * **re-render**: ``python -m workbench -q report pipelines/*.yaml --out <tmp>/reports``: every
-  study's page from the cache, in one command (fits nothing). Budget 10 s for all studies together.
+  study's page rendered anew from the cache, in one command (fits nothing). Budget 10 s for all
+  studies together.
 
 Per-stage seconds come from the run manifests (``<WORKBENCH_HOME>/runs/<study>/latest.json``).
 Peak memory: the largest ``ru_maxrss`` of any process of a phase (``resource.getrusage`` of the

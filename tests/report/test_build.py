@@ -352,3 +352,55 @@ def test_simulated_banner_on_the_page(toy_run, monkeypatch):
                                                (3725, "1 h 02 min"), (None, "unknown")])
 def test_format_seconds(seconds, text):
     assert header.format_seconds(seconds) == text
+
+
+def test_warm_run_all_keeps_an_up_to_date_page_and_renders_a_changed_one(tmp_path, monkeypatch, capsys):
+    ds = make_toy_dataset()
+    import workbench.study as study
+
+    monkeypatch.setattr(study, "load_dataset", lambda config, store=None: ds)
+    p = tmp_path / "one.yaml"
+    raw = {"name": "one", **STUDY, "stages": {"first": {}, "second": {}}}
+    p.write_text(json.dumps(raw))
+    reports = tmp_path / "reports"
+    page_path, summary = reports / "one" / "index.html", reports / "one" / build.SUMMARY_FILE
+
+    def run_twice_seen() -> str:
+        build.run_all([p], reports, tmp_path / "wb", registry=REGISTRY)
+        return capsys.readouterr().out
+
+    assert "up to date" not in run_twice_seen()  # cold: rendered and stamped
+    before = (page_path.read_bytes(), page_path.stat().st_mtime_ns, summary.read_bytes())
+    out = run_twice_seen()  # warm, nothing changed: the page is kept as it is
+    assert "one: 2 stages (2 cached) in" in out and "(report up to date)" in out
+    assert (page_path.read_bytes(), page_path.stat().st_mtime_ns, summary.read_bytes()) == before
+    assert 'href="one/index.html"' in (reports / "index.html").read_text()  # still indexed
+    summary.write_text("{}")  # a companion edited by hand: rendered again
+    assert "up to date" not in run_twice_seen()
+    assert json.loads(summary.read_text())["study"] == "one"
+    page_path.unlink()  # the page removed: rendered again
+    assert "up to date" not in run_twice_seen() and page_path.exists()
+    p.write_text(json.dumps({**raw, "report": {"title": "Another title"}}))  # same results, new settings
+    out = run_twice_seen()
+    assert "(2 cached)" in out and "up to date" not in out and "Another title" in page_path.read_text()
+    assert "(report up to date)" in run_twice_seen()
+    # overridden sections (a test hook) always render
+    build.run_all([p], reports, tmp_path / "wb", registry=REGISTRY, sections=SECTIONS)
+    assert "up to date" not in capsys.readouterr().out
+
+
+def test_page_stamp_changes_with_what_the_page_shows(tmp_path):
+    from workbench.report.page_stamp import page_stamp
+
+    cfg = toy_config()
+    manifest = {"stages": [{"name": "first", "key": "k1"}, {"name": "second", "key": "k2"}],
+                "data": {"key": "d"}, "splits": {"key": "s"}}
+    base = page_stamp(cfg, manifest, tmp_path / "r", tmp_path / "wb")
+    assert base == page_stamp(cfg, json.loads(json.dumps(manifest)), tmp_path / "r", tmp_path / "wb")
+    moved = {**manifest, "stages": [{"name": "first", "key": "k1"}, {"name": "second", "key": "other"}]}
+    assert page_stamp(cfg, moved, tmp_path / "r", tmp_path / "wb") != base
+    assert page_stamp(cfg, {**manifest, "splits": {"key": "s2"}}, tmp_path / "r", tmp_path / "wb") != base
+    assert page_stamp(toy_config(stages={"first": {}, "second": {"factor": 2.0}}), manifest, tmp_path / "r",
+                      tmp_path / "wb") != base
+    assert page_stamp(cfg, manifest, tmp_path / "elsewhere", tmp_path / "wb") != base
+    assert page_stamp(cfg, {"stages": []}, tmp_path / "r", tmp_path / "wb") is None

@@ -17,22 +17,12 @@ written again as soon as any of these differ:
 from __future__ import annotations
 
 import hashlib
-import json
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from workbench.engine.atomic import write_atomic
 from workbench.engine.fingerprint import hash_json
-
-STAMP_SUFFIX = ".stamp.json"
-
-
-def _file_sha256(path: Path) -> str | None:
-    try:
-        return hashlib.sha256(path.read_bytes()).hexdigest()
-    except OSError:
-        return None
+from workbench.engine.stamps import STAMP_SUFFIX, is_current, record, stamp_path  # noqa: F401 - the API here
 
 
 def _deploy_code() -> str:
@@ -60,26 +50,3 @@ def model_stamp(config: Any, manifest: dict[str, Any], key: bytes | None) -> str
         "code": _deploy_code(),
         "workbench": version,
     })
-
-
-def stamp_path(path: Path) -> Path:
-    return path.with_name(path.name + STAMP_SUFFIX)
-
-
-def is_current(path: Path, stamp: str | None) -> bool:
-    """Whether ``path`` exists and was written from what ``stamp`` describes (and is unchanged since)."""
-    if stamp is None:
-        return False
-    try:
-        record = json.loads(stamp_path(path).read_text())
-    except (OSError, ValueError):
-        return False
-    return (isinstance(record, dict) and record.get("stamp") == stamp
-            and record.get("sha256") is not None and record.get("sha256") == _file_sha256(path))
-
-
-def record(path: Path, stamp: str | None) -> None:
-    """Write the stamp of the model file just written at ``path``."""
-    if stamp is None:
-        return
-    write_atomic(stamp_path(path), json.dumps({"stamp": stamp, "sha256": _file_sha256(path)}, indent=1))

@@ -130,17 +130,41 @@ def code_closure(module: str, source: Path | None = None, root: Path = _PACKAGE_
     todo = [(start.resolve(), module)]
     while todo:
         path, name = todo.pop()
-        for imported in _imported_names(path, name):
-            target = _module_path(imported, root)
-            if target is None:
-                continue
-            target = target.resolve()
-            rel = target.relative_to(root)
-            if rel.parts[0] in _PRESENTATION or target in seen:
-                continue
-            seen[target] = imported
-            todo.append((target, imported))
+        for target, imported in _import_targets(path, name, root):
+            if target not in seen:
+                seen[target] = imported
+                todo.append((target, imported))
     return sorted(seen)
+
+
+def _import_targets(path: Path, module: str, root: Path) -> tuple[tuple[Path, str], ...]:
+    """The package files (not presentation parts) that ``path`` imports, with their module names.
+
+    Memoised per file version, like :func:`_parsed_imports`: every stage's closure walks mostly
+    the same files, and resolving each imported name to a file is a few ``stat`` calls.
+    """
+    try:
+        st = path.stat()
+        stamp = (st.st_size, st.st_mtime_ns)
+    except OSError:
+        stamp = None
+    return _resolved_imports(path, module, root, stamp)
+
+
+@lru_cache(maxsize=4096)
+def _resolved_imports(path: Path, module: str, root: Path, stamp: tuple[int, int] | None
+                      ) -> tuple[tuple[Path, str], ...]:
+    """The body of :func:`_import_targets` (``stamp`` is part of the cache key only)."""
+    out: dict[Path, str] = {}
+    for imported in sorted(_parsed_imports(path, module, stamp)):
+        target = _module_path(imported, root)
+        if target is None:
+            continue
+        target = target.resolve()
+        if target.relative_to(root).parts[0] in _PRESENTATION:
+            continue
+        out.setdefault(target, imported)
+    return tuple(out.items())
 
 
 @lru_cache(maxsize=256)
@@ -172,7 +196,16 @@ def files_fingerprint(paths: Iterable[str | Path]) -> str:
 
 
 def library_versions() -> dict[str, str]:
-    """Installed versions of the libraries in :data:`TRACKED_LIBRARIES` and the source fingerprint."""
+    """Installed versions of the libraries in :data:`TRACKED_LIBRARIES` and the source fingerprint.
+
+    Read once per process (a fresh dict each call): ``importlib.metadata`` scans the environment's
+    distributions on every lookup, and every stage key, manifest and model file asks.
+    """
+    return dict(_library_versions())
+
+
+@lru_cache(maxsize=1)
+def _library_versions() -> dict[str, str]:
     out = {"workbench_source": source_fingerprint()[:16]}
     for name in TRACKED_LIBRARIES:
         dist = "slip-workbench" if name == "workbench" else name

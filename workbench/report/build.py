@@ -23,12 +23,14 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from workbench.engine import stamps
 from workbench.errors import DataError, UserError
 from workbench.report import html as page
 from workbench.report.adapt import adapt_sections
 from workbench.report.background import BackgroundRenderer
 from workbench.report.fitted_model import fitted_model_section
 from workbench.report.model import ReportContext, Section, Text
+from workbench.report.page_stamp import page_stamp
 from workbench.report.sections import find_section
 from workbench.report.sections import header as header_section
 from workbench.report.summary import (
@@ -328,18 +330,24 @@ def render_study_report(
 
 def index_entries(out_root: str | Path) -> list[IndexEntry]:
     """The entries of every study folder under ``out_root`` that has a readable ``summary.json``."""
-    root = Path(out_root)
     entries = []
-    for summary in sorted(root.glob(f"*/{SUMMARY_FILE}")):
-        try:
-            data = json.loads(summary.read_text())
-            entries.append(
-                IndexEntry(str(data["study"]), summary.parent / "index.html", str(data.get("verdict", "")),
-                           bool(data.get("simulated")), str(data.get("finished", "")), index_columns(data))
-            )
-        except (OSError, ValueError, KeyError, TypeError):
+    for summary in sorted(Path(out_root).glob(f"*/{SUMMARY_FILE}")):
+        entry = read_index_entry(summary)
+        if entry is None:
             log.warning("ignoring unreadable %s", summary)
+        else:
+            entries.append(entry)
     return entries
+
+
+def read_index_entry(summary: Path) -> IndexEntry | None:
+    """The index entry a study folder's ``summary.json`` holds, or None when it cannot be read."""
+    try:
+        data = json.loads(summary.read_text())
+        return IndexEntry(str(data["study"]), summary.parent / "index.html", str(data.get("verdict", "")),
+                          bool(data.get("simulated")), str(data.get("finished", "")), index_columns(data))
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 def render_index(entries: Iterable[IndexEntry], out_root: str | Path) -> Path:
@@ -410,17 +418,24 @@ def run_all(
         hits = sum(r.cache_hit for r in outcome.records)
         line = f"{config.name}: {len(outcome.records)} stages ({hits} cached) in {outcome.manifest['total_seconds']:.1f} s"
 
-        def render(config=config, run=run) -> tuple[IndexEntry, Path]:
-            report = build_study_report(config, out_root, workdir, sections=sections, update_index=False, run=run)
-            return report.entry, report.path
-
         def rendered(value: tuple[IndexEntry, Path], line=line) -> None:
             entries.append(value[0])
             if not quiet:
                 print(f"{line} -> {value[1]}")
 
-        # the page is rendered in a child while the next study is read back (two cores)
-        renderer.submit(render, rendered)
+        kept = _kept_page(config, run, out_root, sections)
+        if kept is not None:  # same results, settings and code: the page on disk is the one it would render
+            rendered(kept, line=line + " (report up to date)")
+        else:
+            def render(config=config, run=run) -> tuple[IndexEntry, Path]:
+                report = build_study_report(config, out_root, workdir, sections=sections, update_index=False,
+                                            run=run)
+                stamps.record(report.path, page_stamp(config, run.manifest, out_root, run.workdir),
+                              also=[report.path.parent / SUMMARY_FILE])
+                return report.entry, report.path
+
+            # the page is rendered in a child while the next study is read back (two cores)
+            renderer.submit(render, rendered)
         if after_report is not None:
             after_report(config, run)
     renderer.wait()
@@ -435,6 +450,22 @@ def run_all(
             failed=tuple(name for name, _ in failed),
         )
     return index
+
+
+def _kept_page(config: Any, run: ReopenedStudy, out_root: Path,
+               sections: Mapping[str, SectionFn] | None) -> tuple[IndexEntry, Path] | None:
+    """The study's index entry and page when the page on disk is up to date (:mod:`~workbench.report.page_stamp`)."""
+    if sections is not None:  # overridden sections (tests): always render
+        return None
+    folder = out_root / config.name
+    path, summary = folder / "index.html", folder / SUMMARY_FILE
+    if not stamps.is_current(path, page_stamp(config, run.manifest, out_root, run.workdir), also=[summary]):
+        return None
+    entry = read_index_entry(summary)
+    if entry is None:
+        return None
+    page.write_plotly_js(out_root)  # the shared library, should it have been removed
+    return entry, path
 
 
 class StudiesFailed(UserError):
