@@ -22,10 +22,16 @@ exits 0.
 4. Workbench, per model: :func:`workbench.evaluation.cross_validate` of each model alone on the
    same dataset and folds, wall seconds with the serial executor and with 2 joblib workers.
 
+5. Weka on the workbench's own folds (``--same-folds``; default every scheme but RandomForest,
+   ~4 min more): ``tests/bench/weka/SameFolds.java``, compiled here with ``javac``, trains and
+   tests each scheme on the 30 folds of step 4 in one JVM. The paired difference (workbench minus
+   Weka, fold by fold) is the implementations' alone; Weka on these folds minus the Experimenter
+   on its own is the part of the step-2 difference that is only the folds. OneR, an exact
+   re-implementation, shows 0.00 on every fold: the harness's own check.
+
 Targets (issue #22): end-to-end total >= 5x faster than Weka's total with 1 core and >= 10x with
-2 workers; each model's accuracy within 0.5 points of Weka's. The folds differ (Weka's
-randomisation vs the workbench's seeded stratified folds); only the rows and the protocol are the
-same, so accuracy differences of a few tenths are fold noise.
+2 workers; each model's accuracy within 0.5 points of Weka's (``pass``: against the Experimenter
+on its folds; ``pass_same_folds``: on identical folds).
 """
 
 from __future__ import annotations
@@ -46,6 +52,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 WEKA_JAR = Path("/usr/share/java/weka.jar")
 STUDY = ROOT / "pipelines" / "single_wheel_slip.yaml"
+SAME_FOLDS_JAVA = Path(__file__).resolve().parent / "weka" / "SameFolds.java"
+#: Weka schemes also run on the workbench's own folds by default (RandomForest, ~4 min, on request).
+SAME_FOLDS_DEFAULT = ("ZeroR", "OneR", "J48", "SMO", "MultilayerPerceptron")
 
 #: (name, Weka scheme and options, workbench zoo model)
 SCHEMES: tuple[tuple[str, tuple[str, ...], str], ...] = (
@@ -92,6 +101,45 @@ def run_weka(table: Path, scheme: tuple[str, ...], work: Path) -> dict:
     fit = results["Elapsed_Time_training"].astype(float).sum() + results["Elapsed_Time_testing"].astype(float).sum()
     return {"seconds": wall, "fit_predict_seconds": float(fit), "accuracy_pct": float(np.mean(pct)),
             "n_folds": len(pct)}
+
+
+def write_folds(folds: list[tuple[np.ndarray, np.ndarray]], path: Path) -> Path:
+    """The folds as SameFolds.java reads them: one line per fold, train and test positions."""
+    with path.open("w") as fh:
+        for train, test in folds:
+            fh.write(" ".join(map(str, train)) + "\t" + " ".join(map(str, test)) + "\n")
+    return path
+
+
+def run_weka_same_folds(table: Path, scheme: tuple[str, ...], folds: Path, work: Path) -> dict:
+    """Weka's ``scheme`` trained and tested on the workbench's own folds (SameFolds.java, one JVM)."""
+    classes = work / "same_folds_classes"
+    if not (classes / "SameFolds.class").exists():
+        classes.mkdir(exist_ok=True)
+        proc = subprocess.run(["javac", "-cp", str(WEKA_JAR), "-d", str(classes), str(SAME_FOLDS_JAVA)],
+                              capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"javac SameFolds.java failed: {proc.stderr[-2000:]}")
+    cmd = ["java", "-XX:ActiveProcessorCount=1", "-cp", f"{WEKA_JAR}{os.pathsep}{classes}", "SameFolds",
+           str(table), str(folds), *scheme]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=work)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"SameFolds failed on {' '.join(scheme)}: {proc.stderr[-2000:]}")
+    counts = np.array([[int(v) for v in line.split()[1:]] for line in proc.stdout.split("\n") if line.strip()])
+    return {"seconds": wall, "fold_pct": 100.0 * counts[:, 0] / counts[:, 1]}
+
+
+def same_folds_row(weka: dict, wb_fold_pct: np.ndarray, experimenter_pct: float | None) -> dict:
+    """Weka and the workbench on identical folds: mean accuracies, the paired difference and its spread."""
+    diff = np.asarray(wb_fold_pct) - weka["fold_pct"]
+    return {"weka_same_folds_acc_pct": float(np.mean(weka["fold_pct"])),
+            "same_folds_diff_pt": float(np.mean(diff)),
+            "same_folds_diff_sd_pt": float(np.std(diff, ddof=1)),
+            "weka_fold_noise_pt": None if experimenter_pct is None
+            else float(np.mean(weka["fold_pct"]) - experimenter_pct),
+            "weka_same_folds_s": weka["seconds"]}
 
 
 def study_yaml(table: Path, n_jobs: int, target: str) -> str:
@@ -149,7 +197,7 @@ def per_model_walls(table: Path, work: Path, target: str) -> dict:
     config = load_study(path)
     ds = load_dataset(config)
     splits = make_splits(config.splits, ds.y, seed=config.seed, groups=ds.groups, task=ds.task)
-    out: dict[str, dict] = {}
+    out: dict[str, dict] = {"_folds": [(f.train, f.test) for f in splits.folds]}
     with JoblibExecutor(n_jobs=2) as warm:  # start the worker pool once (loky reuses it), outside the timings
         warm.map(abs, [0, 1])
     for _, _, model in SCHEMES:
@@ -160,6 +208,7 @@ def per_model_walls(table: Path, work: Path, target: str) -> dict:
                 scores = cross_validate(model, ds, splits, executor=executor, seed=config.seed)
                 out[model][workers] = time.perf_counter() - t0
             out[model]["accuracy_pct"] = 100.0 * scores.mean("accuracy")
+            out[model]["fold_pct"] = 100.0 * np.asarray(scores.metrics["accuracy"], float)
             executor.close()
     return out
 
@@ -170,6 +219,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--skip-weka", action="store_true", help="workbench side only (no targets checked)")
     ap.add_argument("--weka-from", type=Path, help="reuse the Weka rows of an earlier weka.json (re-running the "
                     "workbench side only; the result says so)")
+    ap.add_argument("--same-folds", default=",".join(SAME_FOLDS_DEFAULT),
+                    help="Weka schemes also run on the workbench's own folds (comma-separated; 'all'; 'none')")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -199,6 +250,13 @@ def main(argv: list[str] | None = None) -> dict:
         wb1 = run_workbench(table, 1, work, ds.target)
         wb2 = run_workbench(table, 2, work, ds.target)
         per_model = per_model_walls(table, work, ds.target)
+        wanted = {n for n, _, _ in SCHEMES} if args.same_folds == "all" else \
+            {n.strip() for n in args.same_folds.split(",") if n.strip() and n.strip() != "none"}
+        same = {}
+        if wanted and not args.skip_weka and weka_missing() is None:
+            folds = write_folds(per_model["_folds"], work / "folds.txt")
+            same = {name: run_weka_same_folds(table, scheme, folds, work) for name, scheme, _ in SCHEMES
+                    if name in wanted}
     rows = []
     for name, _, model in SCHEMES:
         w = weka.get(name, {})
@@ -210,6 +268,8 @@ def main(argv: list[str] | None = None) -> dict:
             "workbench_1core_fit_predict_s": wb1["models"][model]["fit_predict_seconds"],
             "weka_acc_pct": w.get("accuracy_pct"), "workbench_acc_pct": acc,
             "acc_diff_pt": None if not w else acc - w["accuracy_pct"],
+            **(same_folds_row(same[name], per_model[model]["fold_pct"], w.get("accuracy_pct"))
+               if name in same else {}),
         })
     weka_total = sum(w["seconds"] for w in weka.values()) if weka else None
     result = {
@@ -230,9 +290,17 @@ def main(argv: list[str] | None = None) -> dict:
         "cpus": os.cpu_count(),
         "python": platform.python_version(),
     }
+    same_rows = [r for r in rows if "same_folds_diff_pt" in r]
+    result["max_abs_same_folds_diff_pt"] = max((abs(r["same_folds_diff_pt"]) for r in same_rows), default=None)
+    result["same_folds_note"] = (
+        "same folds: Weka's scheme trained and tested on the workbench's own 30 folds (SameFolds.java), so the "
+        "difference is the implementations' alone; weka_fold_noise_pt is Weka on those folds minus Weka's "
+        "Experimenter on its own folds (the part of acc_diff_pt that is only the folds)")
     if weka:
-        result["pass"] = bool(result["speedup_1core"] >= 5 and result["speedup_2workers"] >= 10
-                              and result["max_abs_acc_diff_pt"] <= 0.5)
+        speed = result["speedup_1core"] >= 5 and result["speedup_2workers"] >= 10
+        result["pass"] = bool(speed and result["max_abs_acc_diff_pt"] <= 0.5)
+        if same_rows:
+            result["pass_same_folds"] = bool(speed and result["max_abs_same_folds_diff_pt"] <= 0.5)
     out.write_text(json.dumps(result, indent=2))
     _print(result)
     return result
@@ -249,6 +317,11 @@ def _print(r: dict) -> None:
         print(f"{row['model']:<22}{f(row['weka_s']):>9}{f(row['workbench_1core_s']):>9}"
               f"{f(row['workbench_2workers_s']):>9}{f(row['weka_acc_pct'], '.2f'):>9}"
               f"{f(row['workbench_acc_pct'], '.2f'):>9}{f(row['acc_diff_pt'], '+.2f'):>8}")
+    for row in r["rows"]:
+        if "same_folds_diff_pt" in row:
+            print(f"  same folds {row['model']:<20} Weka {row['weka_same_folds_acc_pct']:.2f} %, workbench - Weka "
+                  f"{row['same_folds_diff_pt']:+.2f} pt (sd over folds {row['same_folds_diff_sd_pt']:.2f}); "
+                  f"Weka's own fold noise {f(row['weka_fold_noise_pt'], '+.2f')} pt")
     print(f"total: Weka {f(r['weka_total_s'])} s; `workbench run` {f(r['workbench_run_1core_s'])} s on 1 core "
           f"({f(r['speedup_1core'])}x), {f(r['workbench_run_2workers_s'])} s with 2 workers ({f(r['speedup_2workers'])}x); "
           f"load {r['loadavg_at_start']} -> {r['loadavg_at_end']}" + (f"; pass: {r['pass']}" if "pass" in r else ""))
