@@ -24,7 +24,8 @@ def reduce_study(raw: dict) -> dict:
     raw = copy.deepcopy(raw)
     data = raw["data"]
     if data["source"] == "simulated_single_wheel":
-        data["runs"] = 3
+        # ten shorter runs, not three whole ones: grouped dev / CV / test splits need whole runs in each part
+        data.update(runs=10, scale=0.3)
     elif data["source"] == "simulated_rover":
         data.update(drives=4, distance_range=[1.0, 1.5])
     sp = raw.setdefault("splits", {})
