@@ -90,6 +90,7 @@ class _TreeSampler:
 def run_cli(args: list[str], env: dict[str, str]) -> dict:
     """Run ``python -m workbench ARGS``; wall seconds, return code, peak RSS figures, load average."""
     load_before = os.getloadavg()
+    cpu_before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.Popen([sys.executable, "-m", "workbench", "-q", *args], cwd=ROOT, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -97,10 +98,15 @@ def run_cli(args: list[str], env: dict[str, str]) -> dict:
         out, _ = proc.communicate()
     wall = time.perf_counter() - t0
     # ru_maxrss of RUSAGE_CHILDREN is the max over every reaped descendant so far (KiB on Linux).
-    maxrss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    maxrss = usage.ru_maxrss / 1024
+    # CPU seconds of the phase's reaped process tree (the workbench and the workers it reaped):
+    # over wall x cores, how much of the machine the phase kept busy
+    cpu = (usage.ru_utime - cpu_before.ru_utime) + (usage.ru_stime - cpu_before.ru_stime)
     if proc.returncode != 0:
         print(out[-4000:], file=sys.stderr)
     return {"args": args, "wall_s": round(wall, 2), "returncode": proc.returncode,
+            "cpu_s": round(cpu, 1), "cpu_utilisation": round(cpu / (wall * (os.cpu_count() or 1)), 3),
             "peak_tree_rss_mb": round(sampler.peak_mb, 1), "max_process_rss_mb_so_far": round(maxrss, 1),
             "load_before": [round(x, 2) for x in load_before], "load_after": [round(x, 2) for x in os.getloadavg()],
             "load_sampled_max": round(max(sampler.load), 2) if sampler.load else None,
@@ -204,12 +210,14 @@ def main(argv: list[str] | None = None) -> dict:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(report, indent=2))
 
-    print(f"\n{'phase':<11}{'wall s':>9}{'budget':>8}{'ok':>5}{'tree RSS MB':>13}{'load (mean/max)':>18}")
+    print(f"\n{'phase':<11}{'wall s':>9}{'budget':>8}{'ok':>5}{'tree RSS MB':>13}{'load (mean/max)':>18}"
+          f"{'CPU s (use)':>14}")
     for name, ph in phases.items():
         lm = ph.get("load_sampled_mean")
         load = f"{lm}/{ph.get('load_sampled_max')}" if lm is not None else "-"
         print(f"{name:<11}{ph['wall_s']:>9.1f}{ph['budget_s']:>8.0f}{'yes' if ph['within_budget'] else 'NO':>5}"
-              f"{ph['peak_tree_rss_mb']:>13.0f}{load:>18}")
+              f"{ph['peak_tree_rss_mb']:>13.0f}{load:>18}"
+              f"{ph.get('cpu_s', 0):>8.0f} ({ph.get('cpu_utilisation', 0):.0%})")
     for phase in ("cold", "warm"):
         if phase not in phases:
             continue
