@@ -218,12 +218,20 @@ def best_sorted_split(v: np.ndarray, codes: np.ndarray, n_classes: int, min_obj:
     if n_valid == 0:
         return None
     # newEnt, accumulated bag by bag and class by class as Weka does
-    left = [np.cumsum(codes == c)[cut - 1] for c in range(n_classes)]
+    # left class counts at each cut; a class absent here adds n ln n = 0 (skipped: the sum is the
+    # same), and the last present class is what the others leave
+    present = [c for c in range(n_classes) if total[c] > 0]
+    left: dict[int, np.ndarray] = {}
+    rest = cut.copy()
+    for c in present[:-1]:
+        left[c] = np.cumsum(codes == c)[cut - 1]
+        rest -= left[c]
+    left[present[-1]] = rest
     acc = np.zeros(n_valid)
-    for c in range(n_classes):
+    for c in present:
         acc += nlogn[left[c]]
     acc -= nlogn[cut]
-    for c in range(n_classes):
+    for c in present:
         acc += nlogn[total[c] - left[c]]
     acc -= nlogn[n - cut]
     numerator = prior - (-(acc / LOG2))

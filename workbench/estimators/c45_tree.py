@@ -96,43 +96,51 @@ class GrowSettings:
 def grow(settings: GrowSettings, rows: np.ndarray) -> Node:
     """Grow the unpruned tree on ``rows`` (``ClassifierTree.buildTree``, iteratively).
 
-    Each column is sorted once, at the root; a split partitions every column's sorted row order
-    (stably), so no node sorts again.
+    Each column is sorted once, at the root; a node holds, per column, its rows in that column's
+    order with their values and class codes, and a split partitions them (stably), so no node
+    sorts or gathers from the full table again.
     """
     X, codes, k = settings.X, settings.codes, settings.n_classes
     nlogn = n_log_n_table(len(rows))
-    order = [rows[np.argsort(X[rows, j], kind="stable")] for j in range(X.shape[1])]
+    columns = []
+    for j in range(X.shape[1]):
+        ordered = rows[np.argsort(X[rows, j], kind="stable")]
+        columns.append((ordered, np.ascontiguousarray(X[ordered, j]), codes[ordered]))
     root = Node(rows=rows, counts=_counts(codes[rows], k))
-    stack = [(root, order)]
+    side = np.zeros(len(X), dtype=bool)
+    stack = [(root, columns)]
     while stack:
-        node, order = stack.pop()
-        split = _select(settings, node, order, nlogn)
+        node, columns = stack.pop()
+        split = _select(settings, node, columns, nlogn)
         if split is None:
             node.empty = abs(float(node.counts.sum())) < SMALL
             continue
         node.feature, node.threshold = split
-        sides: list[list[np.ndarray]] = [[], []]
-        for j, sorted_rows in enumerate(order):
-            go_left = goes_left(X[sorted_rows, node.feature], node.threshold)
-            sides[0].append(sorted_rows[go_left])
-            sides[1].append(sorted_rows[~go_left])
-        for side in sides:
-            child = Node(rows=side[0], counts=_counts(codes[side[0]], k))
+        ordered, values, _ = columns[node.feature]
+        side[ordered] = goes_left(values, node.threshold)
+        halves: list[list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = [[], []]
+        for ordered, values, column_codes in columns:
+            left = side[ordered]
+            right = ~left
+            halves[0].append((ordered[left], values[left], column_codes[left]))
+            halves[1].append((ordered[right], values[right], column_codes[right]))
+        for half in halves:
+            child = Node(rows=half[0][0], counts=_counts(half[0][2], k))
             node.children.append(child)
-            stack.append((child, side))
+            stack.append((child, half))
     return root
 
 
-def _select(settings: GrowSettings, node: Node, order: list[np.ndarray], nlogn: np.ndarray) -> tuple[int, float] | None:
+def _select(settings: GrowSettings, node: Node, columns: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+            nlogn: np.ndarray) -> tuple[int, float] | None:
     """``C45ModelSelection.selectModel`` for numeric columns without missing values."""
     total = float(node.counts.sum())
     if 2 * settings.min_obj - total > SMALL or abs(total - node.counts.max()) < SMALL:
         return None
-    X, codes = settings.X, settings.codes
     whole = node.counts.astype(np.intp)
     prior = prior_entropy(node.counts)
-    splits = [best_sorted_split(X[rows, j], codes[rows], settings.n_classes, settings.min_obj, nlogn, whole, prior)
-              for j, rows in enumerate(order)]
+    splits = [best_sorted_split(values, column_codes, settings.n_classes, settings.min_obj, nlogn, whole, prior)
+              for _, values, column_codes in columns]
     found = [s for s in splits if s is not None]
     if not found:
         return None
