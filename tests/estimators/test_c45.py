@@ -246,3 +246,11 @@ def test_study_choosing_c45_exports_and_predicts_the_same(tmp_path, monkeypatch,
     capsys.readouterr()
     assert main(["export", str(path), "--format", "onnx", "-q"]) == 2
     assert "model 'c45' (C45Classifier) cannot be exported to ONNX" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_split_point_shortcut_agrees_with_the_scan(seed):
+    rng = np.random.default_rng(seed)
+    column = np.round(rng.uniform(0, 1e-4, 300), 8 + seed % 3)  # many values within 1e-6
+    for midpoint in rng.uniform(0, 1e-4, 20):
+        assert weka_split_point(column, midpoint, np.unique(column)) == weka_split_point(column, midpoint)

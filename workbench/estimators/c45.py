@@ -94,7 +94,8 @@ class C45Classifier(ClassifierMixin, BaseEstimator):
         self.classes_, codes = encode_classes(y, self.class_order)
         n_classes = len(self.classes_)
         codes = np.asarray(codes, dtype=np.intp)
-        settings = GrowSettings(X=X, codes=codes, n_classes=n_classes, min_obj=int(self.min_obj))
+        settings = GrowSettings(X=X, codes=codes, n_classes=n_classes, min_obj=int(self.min_obj),
+                                distinct=tuple(np.unique(X[:, j]) for j in range(X.shape[1])))
         root = grow(settings, np.arange(len(y)))
         if self.collapse:
             collapse(root)

@@ -271,7 +271,7 @@ def goes_left(x: np.ndarray, threshold: float) -> np.ndarray:
     return (x - threshold < SMALL) | (x <= threshold)
 
 
-def weka_split_point(column: np.ndarray, midpoint: float) -> float:
+def weka_split_point(column: np.ndarray, midpoint: float, distinct: np.ndarray | None = None) -> float:
     """The split point Weka 3.6 moves a threshold to (``C45Split.setSplitPoint``).
 
     The training values ``v`` with ``smOrEq(v, midpoint)`` are scanned in *training order*,
@@ -285,7 +285,20 @@ def weka_split_point(column: np.ndarray, midpoint: float) -> float:
         The whole training column, in the order of the training rows.
     midpoint : float
         The threshold found at the node.
+    distinct : ndarray, optional
+        ``np.unique(column)``, to settle the usual case (no other value within 2e-6 of the
+        largest candidate) without a pass over the column.
     """
+    if distinct is not None:
+        lo = int(np.searchsorted(distinct, midpoint - 1e-5, side="left"))
+        hi = int(np.searchsorted(distinct, midpoint + 1e-5, side="right"))
+        window = distinct[lo:hi]
+        kept = window[goes_left(window, midpoint)]
+        top = float(kept[-1]) if len(kept) else (float(distinct[lo - 1]) if lo > 0 else None)
+        if top is not None:
+            below = int(np.searchsorted(distinct, top - 2 * SMALL, side="left"))
+            if distinct[below] == top:  # no other distinct value within 2e-6 below it
+                return top
     values = np.where(goes_left(column, midpoint), column, -np.inf)  # -inf: never kept
     top = float(values.max())
     near = values[values >= top - 2 * SMALL]

@@ -85,12 +85,14 @@ def _n_incorrect(counts: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class GrowSettings:
-    """What growing needs besides the rows: the training data (in training order) and ``-M``."""
+    """What growing needs besides the rows: the training data (in training order), each column's
+    distinct values (sorted) and ``-M``."""
 
     X: np.ndarray
     codes: np.ndarray
     n_classes: int
     min_obj: int
+    distinct: tuple[np.ndarray, ...]
 
 
 def grow(settings: GrowSettings, rows: np.ndarray) -> Node:
@@ -154,7 +156,7 @@ def _select(settings: GrowSettings, node: Node, columns: list[tuple[np.ndarray, 
             best_j, best_ratio = j, s.ratio
     if best_j < 0 or abs(best_ratio) < SMALL:
         return None
-    return best_j, weka_split_point(settings.X[:, best_j], splits[best_j].threshold)
+    return best_j, weka_split_point(settings.X[:, best_j], splits[best_j].threshold, settings.distinct[best_j])
 
 
 def training_errors(node: Node) -> float:
