@@ -41,8 +41,18 @@ def _read_arff(path: Path) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
     return np.array([[float(v) for v in c[:-1]] for c in cells]), np.array([c[-1].strip() for c in cells]), classes
 
 
-def _weka_j48(cases: list[tuple[Path, Path]]) -> list[tuple[list[str], int, int]]:
-    """Weka's predicted labels, tree size and leaves for each (train, test) pair."""
+def _leaves(model: C45Classifier) -> list[str]:
+    """Our leaves as Weka prints them, left to right: ``class (n/errors)``."""
+    out = []
+    for node in np.flatnonzero(model.feature_ < 0):
+        counts = model.node_counts_[node]
+        n, wrong = counts.sum(), counts.sum() - counts.max()
+        out.append(f"{model.classes_[int(np.argmax(counts))]} ({n:.1f}" + (f"/{wrong:.1f})" if wrong > 0 else ")"))
+    return out
+
+
+def _weka_j48(cases: list[tuple[Path, Path]]) -> list[tuple[list[str], int, int, list[str]]]:
+    """Weka's predicted labels, tree size, leaves and printed leaves for each (train, test) pair."""
     jobs = []
     for i, (train, test) in enumerate(cases):
         jobs.append((f"{i}|tree", "classifier", J48, "-t", str(train), "-T", str(test)))
@@ -57,7 +67,8 @@ def _weka_j48(cases: list[tuple[Path, Path]]) -> list[tuple[list[str], int, int]
         labels = re.findall(r"^\s*\d+\s+\d+:\S+\s+\d+:(\S+)", pred, re.M)
         size = int(re.search(r"Size of the tree :\s*(\d+)", tree).group(1))
         leaves = int(re.search(r"Number of Leaves\s*:\s*(\d+)", tree).group(1))
-        results.append((labels, size, leaves))
+        printed = re.findall(r":\s*(\S+ \([\d.]+(?:/[\d.]+)?\))\s*$", tree.split("Number of Leaves")[0], re.M)
+        results.append((labels, size, leaves, printed))
     return results
 
 
@@ -82,12 +93,15 @@ def test_generated_tables_match_weka_row_by_row(tmp_path):
         Xtr, ytr, classes = _read_arff(train)
         Xte, _, _ = _read_arff(test)
         model = C45Classifier(class_order=classes).fit(Xtr, ytr)
-        ours.append((list(model.predict(Xte)), model.tree_size_, model.n_leaves_))
+        ours.append((list(model.predict(Xte)), model.tree_size_, model.n_leaves_, _leaves(model)))
         cases.append((train, test))
     weka = _weka_j48(cases)
     for (seed, n, decimals), mine, theirs in zip(GENERATED, ours, weka, strict=True):
         assert len(theirs[0]) == len(mine[0]) == n - int(0.7 * n)
-        assert mine == theirs, f"seed {seed}: ours size/leaves {mine[1:]}, Weka {theirs[1:]}"
+        assert mine[1:3] == theirs[1:3], f"seed {seed}: ours size/leaves {mine[1:3]}, Weka {theirs[1:3]}"
+        assert len(theirs[3]) == theirs[2]  # Weka's printed leaves were all read
+        assert mine[3] == theirs[3]  # every leaf's class, instances and errors, in order
+        assert mine[0] == theirs[0]
 
 
 @pytest.mark.slow
@@ -109,9 +123,10 @@ def test_single_wheel_folds_match_weka(tmp_path):
         cases.append((_write_arff(tmp_path / f"tr{k}.arff", X[tr], y[tr], classes),
                       _write_arff(tmp_path / f"te{k}.arff", X[te], y[te], classes)))
         model = C45Classifier(class_order=classes).fit(X[tr], y[tr])
-        ours.append((model.predict(X[te]), model.tree_size_, model.n_leaves_))
+        ours.append((model.predict(X[te]), model.tree_size_, model.n_leaves_, _leaves(model)))
     weka = _weka_j48(cases)
     same = sum(int(np.sum(mine[0] == np.array(theirs[0]))) for mine, theirs in zip(ours, weka, strict=True))
     total = sum(len(te) for _, te in folds)
     assert same / total >= 0.995, f"{same} of {total} test rows predicted as Weka does"
-    assert [m[1:] for m in ours] == [w[1:] for w in weka]
+    assert [len(w[3]) for w in weka] == [w[2] for w in weka]
+    assert [m[1:] for m in ours] == [w[1:] for w in weka]  # sizes, leaves, every printed leaf

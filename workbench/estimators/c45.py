@@ -63,6 +63,9 @@ class C45Classifier(ClassifierMixin, BaseEstimator):
     leaf_proba_ : ndarray of shape (tree_size_, n_classes)
         Class probabilities a leaf predicts (its training distribution; an empty leaf answers with
         its parent's).
+    node_counts_ : ndarray of shape (tree_size_, n_classes)
+        Training class counts at each node of the pruned tree (after subtree raising, the counts of
+        the rows that now reach it), as Weka prints them at the leaves.
 
     References
     ----------
@@ -105,7 +108,7 @@ class C45Classifier(ClassifierMixin, BaseEstimator):
         return self
 
     def _flatten(self, root: Node, n_classes: int) -> None:
-        feature, threshold, left, right, proba = [], [], [], [], []
+        feature, threshold, left, right, proba, counts = [], [], [], [], [], []
         ids: dict[int, int] = {}
         stack: list[tuple[Node, Node | None, int]] = [(root, None, -1)]
         while stack:
@@ -118,6 +121,7 @@ class C45Classifier(ClassifierMixin, BaseEstimator):
             threshold.append(node.threshold)
             left.append(-1)
             right.append(-1)
+            counts.append(node.counts)
             source = parent.counts if (node.empty and parent is not None) else node.counts
             total = float(source.sum())
             proba.append(source / total if abs(total) >= SMALL else np.zeros(n_classes))
@@ -129,6 +133,7 @@ class C45Classifier(ClassifierMixin, BaseEstimator):
         self.left_ = np.asarray(left, dtype=np.intp)
         self.right_ = np.asarray(right, dtype=np.intp)
         self.leaf_proba_ = np.asarray(proba, dtype=np.float64).reshape(-1, n_classes)
+        self.node_counts_ = np.asarray(counts, dtype=np.float64).reshape(-1, n_classes)
 
     def apply(self, X) -> np.ndarray:
         """Index (into :attr:`feature_` ...) of the leaf each row of ``X`` reaches."""
