@@ -11,8 +11,8 @@ import pytest
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from workbench.estimators.c45 import C45Classifier
+from workbench.estimators.c45_errors import added_errors
 from workbench.estimators.c45_split import (
-    added_errors,
     best_numeric_split,
     gain_ratio,
     goes_left,

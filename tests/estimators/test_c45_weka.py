@@ -96,7 +96,7 @@ def test_generated_tables_match_weka_row_by_row(tmp_path):
         ours.append((list(model.predict(Xte)), model.tree_size_, model.n_leaves_, _leaves(model)))
         cases.append((train, test))
     weka = _weka_j48(cases)
-    for (seed, n, decimals), mine, theirs in zip(GENERATED, ours, weka, strict=True):
+    for (seed, n, _), mine, theirs in zip(GENERATED, ours, weka, strict=True):
         assert len(theirs[0]) == len(mine[0]) == n - int(0.7 * n)
         assert mine[1:3] == theirs[1:3], f"seed {seed}: ours size/leaves {mine[1:3]}, Weka {theirs[1:3]}"
         assert len(theirs[3]) == theirs[2]  # Weka's printed leaves were all read

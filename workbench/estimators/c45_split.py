@@ -1,16 +1,17 @@
-"""C4.5's split criteria and error estimate, as Weka 3.6's J48 computes them.
+"""C4.5's split criteria and numeric split search, as Weka 3.6's J48 computes them.
 
-The numerics of :class:`workbench.estimators.c45.C45Classifier`: the entropy terms, the
+The growing numerics of :class:`workbench.estimators.c45.C45Classifier`: the entropy terms, the
 information gain and gain ratio of a binary numeric split (searched over every cut point of a
-sorted column at once), and the pessimistic error estimate of pruning. Each follows the
+sorted column at once), the split point and the routing of a value. Each follows the
 corresponding Weka class (``weka.classifiers.trees.j48``: ``EntropyBasedSplitCrit``,
-``InfoGainSplitCrit``, ``GainRatioSplitCrit``, ``C45Split``, ``Stats``) in its rules *and* its
-order of floating-point operations, so that ties resolve as Weka resolves them.
+``InfoGainSplitCrit``, ``GainRatioSplitCrit``, ``C45Split``) in its rules *and* its order of
+floating-point operations, so that ties resolve as Weka resolves them. The pruning estimate is in
+:mod:`workbench.estimators.c45_errors`.
 
 References
 ----------
 J. R. Quinlan, *C4.5: Programs for Machine Learning*, Morgan Kaufmann, 1993 (gain ratio,
-section 2.2; the pessimistic error estimate, section 4.2).
+section 2.2).
 J. R. Quinlan, "Improved use of continuous attributes in C4.5", JAIR 4:77-90, 1996 (the MDL
 correction of a numeric split's gain: ``gain - log2(N_cuts) / N``).
 """
@@ -19,10 +20,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
-from scipy.special import ndtri
 
 #: Weka's ``Utils.SMALL``: the tolerance of ``Utils.eq`` / ``gr`` / ``sm`` / ``grOrEq`` / ``smOrEq``.
 SMALL = 1e-6
@@ -109,7 +108,7 @@ def info_gain(bag_class_counts: np.ndarray, prior: float | None = None) -> np.nd
     return np.where(zero, 0.0, numerator / np.where(total > 0, total, 1.0))
 
 
-def gain_ratio(bag_sizes: np.ndarray, gain: float) -> float:
+def gain_ratio(bag_sizes: np.ndarray, gain: float, nlogn: np.ndarray | None = None) -> float:
     """Gain ratio of a split with no unknown values (``GainRatioSplitCrit.splitCritValue``).
 
     ``gain / (split info / N)`` with ``split info = (N ln N - sum_b N_b ln N_b) / ln 2``; 0 when
@@ -121,17 +120,24 @@ def gain_ratio(bag_sizes: np.ndarray, gain: float) -> float:
         Number of instances in each branch.
     gain : float
         The (MDL-corrected) information gain of the split.
+    nlogn : ndarray, optional
+        :func:`n_log_n_table` covering the sizes (whole numbers), to look the terms up.
     """
-    total = float(np.sum(bag_sizes))
+    sizes = np.asarray(bag_sizes)
+    total = sizes.sum()
+    if nlogn is None:
+        terms, total_term = n_log_n(sizes), float(n_log_n(float(total)))
+    else:
+        terms, total_term = nlogn[sizes.astype(np.intp)], float(nlogn[int(total)])
     acc = 0.0
-    for value in n_log_n(bag_sizes):
+    for value in terms:
         acc -= float(value)
     acc -= 0.0  # the unknown-value bag: lnFunc(0) = 0
-    acc += float(n_log_n(total))
+    acc += total_term
     info = acc / LOG2
     if abs(info) < SMALL:
         return 0.0
-    return gain / (info / total)
+    return gain / (info / float(total))
 
 
 @dataclass(frozen=True)
@@ -247,15 +253,8 @@ def best_sorted_split(v: np.ndarray, codes: np.ndarray, n_classes: int, min_obj:
     threshold = (v[s + 1] + v[s]) / 2
     if threshold == v[s + 1]:
         threshold = v[s]
-    # gain ratio (GainRatioSplitCrit, no unknowns): split info from the whole bag sizes
-    info = (-float(nlogn[s + 1]) - float(nlogn[n - s - 1]) - 0.0 + float(nlogn[n])) / LOG2
-    ratio = 0.0 if abs(info) < SMALL else corrected / (info / n)
+    ratio = gain_ratio(np.array([s + 1, n - s - 1]), corrected, nlogn)
     return NumericSplit(gain=corrected, ratio=ratio, threshold=float(threshold), n_left=s + 1)
-
-
-@lru_cache(maxsize=16)
-def _z(cf: float) -> float:
-    return float(ndtri(1 - cf))
 
 
 def goes_left(x: np.ndarray, threshold: float) -> np.ndarray:
@@ -355,43 +354,3 @@ def _weka_scan_max(gains: np.ndarray, start: float = 0.0) -> int:
         if rec[i] - best > SMALL:
             best_i, best = i, float(rec[i])
     return -1 if best_i < 0 else int(records[best_i])
-
-
-def added_errors(n: float, e: float, confidence: float) -> float:
-    """Errors to add to ``e`` observed in ``n`` for C4.5's pessimistic estimate (``Stats.addErrs``).
-
-    The upper limit of the binomial's ``confidence`` interval (Quinlan 1993, section 4.2), as
-    Weka 3.6 computes it: with ``z = Phi^-1(1 - CF)`` and ``f = (e + 0.5) / n``,
-
-    ``r = (f + z^2 / 2n + z sqrt(f/n - f^2/n + z^2 / 4n^2)) / (1 + z^2 / n)``, returning ``r n - e``;
-
-    for ``e = 0``: ``n (1 - CF^(1/n))``; for ``0 < e < 1``: linear between that and the value at
-    ``e = 1``; for ``e + 0.5 >= n``: ``max(n - e, 0)``.
-
-    Parameters
-    ----------
-    n : float
-        Instances at the leaf.
-    e : float
-        Misclassified instances at the leaf.
-    confidence : float
-        J48's ``-C`` (the pruning confidence; Weka holds it as a 32-bit float).
-
-    Returns
-    -------
-    float
-    """
-    cf = float(np.float32(confidence))
-    if cf > 0.5:
-        return 0.0
-    if e < 1:
-        base = n * (1 - cf ** (1 / n))
-        if e == 0:
-            return base
-        return base + e * (added_errors(n, 1, confidence) - base)
-    if e + 0.5 >= n:
-        return max(n - e, 0.0)
-    z = _z(cf)
-    f = (e + 0.5) / n
-    r = (f + (z * z) / (2 * n) + z * math.sqrt((f / n) - (f * f / n) + (z * z / (4 * n * n)))) / (1 + (z * z) / n)
-    return (r * n) - e

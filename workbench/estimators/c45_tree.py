@@ -27,9 +27,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from workbench.estimators.c45_errors import added_errors
 from workbench.estimators.c45_split import (
     SMALL,
-    added_errors,
     best_sorted_split,
     goes_left,
     n_log_n_table,
