@@ -16,13 +16,9 @@ from pydantic import Field, field_validator, model_validator
 from workbench.config_errors import known_name
 from workbench.engine.fingerprint import hash_json
 from workbench.errors import ConfigError
-from workbench.evaluation import (
-    FoldScores,
-    ModelSpec,
-    build_model,
-)
-from workbench.evaluation.cross_validation import discretise_codes
+from workbench.evaluation import FoldScores, ModelSpec
 from workbench.evaluation.models import ZOO, param_problem
+from workbench.stages.tuning.objective import Objective
 from workbench.stages.tuning.space import (
     DEFAULT_SPACES,
     Distribution,
@@ -34,8 +30,7 @@ from workbench.stages.tuning.space import (
     _to_estimator_value,
 )
 from workbench.stages.tuning.sweep import _cv
-from workbench.stats import HIGHER_IS_BETTER, classification_scores, regression_scores
-from workbench.stats.metrics import UNDEFINED_KAPPA
+from workbench.stats import HIGHER_IS_BETTER
 
 
 class SearchFamily(_Strict):
@@ -109,60 +104,6 @@ class FamilyResult:
     """``"n_trials"`` or ``"timeout"``."""
     tuned_spec: ModelSpec | None
     tuned_scores: FoldScores | None
-
-
-class _Objective:
-    """Mean inner-fold score of one configuration; reports each fold's running mean for pruning."""
-
-    def __init__(self, family: SearchFamily, space, X, y_fit, y_true, labels, edges, inner, seed, metric, pruning):
-        self.family, self.space = family, space
-        self.X, self.y_fit, self.y_true, self.labels, self.edges = X, y_fit, y_true, labels, edges
-        self.inner, self.seed, self.metric, self.pruning = inner, seed, metric, pruning
-
-    def suggest(self, trial) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for name, dist in self.space.items():
-            if dist.type == "int":
-                step = int(dist.step) if dist.step else 1
-                out[name] = trial.suggest_int(name, int(dist.low), int(dist.high), step=step, log=dist.log)
-            elif dist.type == "float":
-                out[name] = trial.suggest_float(name, dist.low, dist.high, step=dist.step, log=dist.log)
-            else:
-                # Optuna's categorical choices must be scalars: lists go through their JSON text.
-                keys = [json.dumps(c) if isinstance(c, list) else c for c in dist.choices]
-                picked = trial.suggest_categorical(name, keys)
-                out[name] = json.loads(picked) if isinstance(picked, str) and picked.startswith("[") else picked
-        return out
-
-    def __call__(self, trial) -> float:
-        import optuna
-
-        params = {**self.family.base_params,
-                  **{k: _to_estimator_value(v) for k, v in self.suggest(trial).items()}}
-        spec = ModelSpec(name=self.family.model, params=params)
-        values = []
-        for i, (tr, te) in enumerate(self.inner):
-            est = build_model(spec, n_features=self.X.shape[1], n_classes=len(self.labels or ()), seed=self.seed + i,
-                              classes=self.labels)
-            est.fit(self.X[tr], self.y_fit[tr])
-            pred = est.predict(self.X[te])
-            values.append(_inner_score(pred, self.y_true[te], self.y_fit[te], self.labels, self.edges, self.metric))
-            if self.pruning and i < len(self.inner) - 1:
-                trial.report(float(np.mean(values)), i)
-                if trial.should_prune():
-                    raise optuna.TrialPruned()
-        return float(np.mean(values))
-
-
-def _inner_score(pred, y_true, y_cont, labels, edges, metric: str) -> float:
-    if labels:
-        if np.asarray(pred).dtype.kind == "f" and edges is not None and metric not in ("mae", "rmse", "r2"):
-            pred = np.asarray(labels, object)[discretise_codes(pred, edges)]
-            return float(classification_scores(y_true, pred, labels, kappa_undefined=UNDEFINED_KAPPA)[metric])
-        if metric in ("mae", "rmse", "r2"):
-            return float(regression_scores(y_cont, pred)[metric])
-        return float(classification_scores(y_true, pred, labels, kappa_undefined=UNDEFINED_KAPPA)[metric])
-    return float(regression_scores(y_true, pred)[metric])
 
 
 def _inner_folds(ctx, k: int, family: str) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -331,7 +272,8 @@ def run_search(ctx, family_name: str, family: SearchFamily, features: tuple[str,
             else optuna.pruners.NopPruner()
         study = optuna.load_study(storage=storage, study_name=study_name, sampler=sampler, pruner=pruner)
         remaining = family.n_trials - n_before
-        obj = _Objective(family, space, X, y_fit, y_true, labels, ds.class_edges, inner, seed, objective, pruning)
+        obj = Objective(family_name, family, space, X, y_fit, y_true, labels, ds.class_edges, inner, seed, objective,
+                        pruning, groups=ds.groups, group=ds.group)
         t0 = time.perf_counter()
         stopped_by = "n_trials"
         n_workers = max(1, int(getattr(ctx.executor, "n_workers", 1)))
