@@ -220,6 +220,29 @@ def test_without_a_test_set_reports_cv_only(tmp_path):
     res.estimator.predict(ctx.dataset.X[:3])  # fitted
 
 
+def test_refit_off_without_a_test_set_fits_nothing_and_chooses_the_same(tmp_path, monkeypatch):
+    # The nested estimate's inner chain: the choice is the same, the deployable fit is skipped.
+    from workbench.stages import _post_decision
+
+    ctx = make_toy_context(workdir=tmp_path)
+    scores = {m: cross_validate(m, ctx.dataset, ctx.splits, seed=ctx.seed) for m in ("zero_r", "naive_bayes")}
+    sig = SIGNIFICANCE(ctx, SignificanceParams(), baselines=SimpleNamespace(scores=scores, specs={}))
+    full = STAGE(ctx, DecisionParams(), significance=sig)
+    calls = []
+    monkeypatch.setattr(_post_decision, "fit_predict_holdout", lambda *a, **k: calls.append(a))
+    light = STAGE(ctx, DecisionParams(refit=False), significance=sig)
+    assert calls == [] and light.estimator is None and full.estimator is not None
+    assert (light.chosen, light.spec, light.features) == (full.chosen, full.spec, full.features)
+    assert light.cv_summary == full.cv_summary and any("refit: false" in n for n in light.notes)
+
+
+def test_refit_off_still_reads_the_test_set_when_there_is_one(ctx):
+    sig = _significance(ctx, [("zero_r", SPECS["zero_r"], [0.4] * len(ctx.splits.folds)),
+                              ("naive_bayes", SPECS["naive_bayes"], [0.8] * len(ctx.splits.folds))])
+    res = STAGE(ctx, DecisionParams(refit=False), significance=sig)
+    assert res.has_test and res.estimator is not None and res.test_metrics is not None
+
+
 def test_rope_eligibility_does_not_move_with_the_number_of_candidates():
     rng = np.random.default_rng(3)
     best = 0.85 + rng.normal(0, 0.01, 100)

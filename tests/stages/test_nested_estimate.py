@@ -140,3 +140,12 @@ def test_inner_filter_computes_only_the_statistic_that_chooses():
     inner = _lighter("filter_selection", study, NestedEstimateParams())
     assert inner.methods == ("info_gain",) and inner.rows == "pool"
     assert (inner.threshold, inner.threshold_method) == (study.threshold, study.threshold_method)
+
+
+def test_inner_decision_skips_the_deployable_fit_the_nested_estimate_never_reads():
+    from workbench.stages.decision import DecisionParams
+
+    study = DecisionParams(mcnemar=False)
+    inner = _lighter("decision", study, NestedEstimateParams())
+    assert inner.refit is False and study.refit is True
+    assert inner.model_copy(update={"refit": True}) == study

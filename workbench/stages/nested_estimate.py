@@ -134,6 +134,10 @@ def _lighter(name: str, p: Any, params: NestedEstimateParams) -> Any:
         return p.model_copy(update={"sffs_max_features": cap})
     if name == "significance":
         return p.model_copy(update={"mcnemar": False, "five_by_two": False})
+    if name == "decision":
+        # run_outer_fold refits each pick on the outer training rows; the inner decision's own
+        # deployable fit (the chosen model on the same rows, another seed) was never read.
+        return p.model_copy(update={"refit": False})
     return p
 
 
