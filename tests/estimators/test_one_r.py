@@ -126,3 +126,18 @@ def test_predict_with_feature_is_the_rule_of_that_column_alone():
     X[:, 2] = np.nan
     with pytest.raises(ValueError, match="feature 2 had only missing values"):
         OneRClassifier().fit(X, y).predict_with_feature(X, 2)
+
+
+def test_predict_each_feature_is_every_column_rule_at_once():
+    rng = np.random.default_rng(5)
+    X = np.round(rng.normal(size=(80, 4)), 1)
+    X[rng.random(X.shape) < 0.1] = np.nan
+    y = np.array(["a", "b", "c"])[rng.integers(0, 3, 80)]
+    fitted = OneRClassifier(min_bucket_size=3).fit(X, y)
+    each = fitted.predict_each_feature(X[:30])
+    assert each.shape == (30, 4)
+    for j in range(4):
+        assert each[:, j].tolist() == fitted.predict_with_feature(X[:30], j).tolist()
+    X[:, 1] = np.nan
+    with pytest.raises(ValueError, match="feature 1 had only missing values"):
+        OneRClassifier().fit(X, y).predict_each_feature(X)

@@ -27,7 +27,6 @@ This differs from Holte's instance-by-instance bucket growth, which older projec
 
 from __future__ import annotations
 
-from bisect import bisect_left
 from collections.abc import Sequence
 from dataclasses import dataclass
 from numbers import Integral
@@ -121,7 +120,7 @@ class _IndexedRule:
 def _numeric_rule(x: np.ndarray, y: np.ndarray, n_classes: int, min_bucket_size: int) -> _IndexedRule | None:
     """Build Weka 3.6's OneR rule for one numeric attribute (``None`` if every value is missing).
 
-    ``y`` holds class indices. One Python iteration per first-pass interval: the end of each
+    ``y`` holds class indices. One compiled iteration per first-pass interval: the end of each
     interval is found on cumulative class counts over the distinct values (see module docstring).
     """
     missing = np.isnan(x)
@@ -139,30 +138,12 @@ def _numeric_rule(x: np.ndarray, y: np.ndarray, n_classes: int, min_bucket_size:
     value_class = dist.argmax(axis=1)
     change = np.flatnonzero(value_class[1:] != value_class[:-1])
     run_last = np.repeat(np.append(change, n_values - 1), np.diff(np.concatenate(([-1], change, [n_values - 1]))))
-    # Plain Python lists: the loop does a few scalar look-ups per interval, where numpy's
-    # per-call overhead would dominate.
-    cum_t = [cum[:, k].tolist() for k in range(n_classes)]
-    value_class_list = value_class.tolist()
-    run_last_list = run_last.tolist()
-    classes = range(n_classes)
-
     # Pass 1: an interval absorbs the next value while its majority count is below B, then
-    # while the next value has the same majority class.
-    ends: list[int] = []
-    start = 0
-    while start < n_values:
-        base = [cum_t[k][start] for k in classes]
-        # first value index at which some class reaches B members inside the interval
-        reach = min(bisect_left(cum_t[k], base[k] + min_bucket_size) for k in classes)
-        last = min(reach - 1, n_values - 1)
-        if last < n_values - 1:
-            counts = [cum_t[k][last + 1] - base[k] for k in classes]
-            if value_class_list[last + 1] == counts.index(max(counts)):
-                last = run_last_list[last + 1]
-        ends.append(last)
-        start = last + 1
+    # while the next value has the same majority class (compiled: one_r_intervals' docstring).
+    # lazy: numba's import (~0.4 s) is paid on the first OneR fit, not at start-up
+    from workbench.estimators.one_r_intervals import first_pass
 
-    ends_arr = np.asarray(ends, dtype=np.intp)
+    ends_arr = first_pass(cum, value_class, run_last, min_bucket_size).astype(np.intp)
     starts_arr = np.concatenate(([0], ends_arr[:-1] + 1))
     interval_dist = cum[ends_arr + 1] - cum[starts_arr]
     interval_class = interval_dist.argmax(axis=1)
@@ -293,6 +274,21 @@ class OneRClassifier(ClassifierMixin, BaseEstimator):
         if rule is None:
             raise ValueError(f"feature {feature_index} had only missing values in training; it has no rule")
         return self.classes_[_apply_rule(rule, X[:, feature_index])]
+
+    def predict_each_feature(self, X) -> np.ndarray:
+        """Labels each feature's own rule predicts, shape ``(n_samples, n_features_in_)``.
+
+        Column ``j`` is :meth:`predict_with_feature` ``(X, j)``, with ``X`` validated once for
+        all columns (:func:`workbench.selection.one_r_scores` scores every attribute per fold).
+        """
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False, ensure_all_finite="allow-nan", dtype=np.float64)
+        codes = np.empty(X.shape, dtype=np.intp)
+        for j, rule in enumerate(self._indexed_rules):
+            if rule is None:
+                raise ValueError(f"feature {j} had only missing values in training; it has no rule")
+            codes[:, j] = _apply_rule(rule, X[:, j])
+        return self.classes_[codes]
 
     def predict(self, X):
         """Apply the chosen rule to ``X``."""

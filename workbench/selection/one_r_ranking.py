@@ -64,8 +64,7 @@ def one_r_scores(
         # One fit per fold: each column's rule depends on that column only, so it is the rule
         # OneR would learn from the column alone (what OneRAttributeEval trains).
         fitted = model.fit(values[train], labels[train])
-        for j in range(values.shape[1]):
-            correct[j] += np.sum(fitted.predict_with_feature(values[test], j) == labels[test])
+        correct += np.sum(fitted.predict_each_feature(values[test]) == labels[test][:, None], axis=0)
     return 100.0 * correct / len(labels)
 
 
