@@ -25,3 +25,12 @@ def test_calibration_table_structure_and_sources():
     assert row.loc["n_samples", "simulator"] == len(table)
     assert cal["simulator"].notna().all()
     assert isinstance(cal, pd.DataFrame)
+
+
+def test_the_hold_out_fits_on_a_pool_give_the_same_figures():
+    from workbench.engine.executor import JoblibExecutor
+
+    table, _ = drop_out_of_range_slip(build_feature_table(simulate_runs(2, seed=3)))
+    serial = calibration_table(table, seed=0)
+    pooled = calibration_table(table, seed=0, executor=JoblibExecutor(n_jobs=2))
+    assert serial["simulator"].tolist() == pooled["simulator"].tolist()

@@ -15,6 +15,7 @@ instead of GPR, which is cubic in the ~9k training rows.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -44,8 +45,30 @@ def load_paper_figures(path: str | Path = PAPER_FIGURES) -> pd.DataFrame:
     return df
 
 
-def simulator_figures(feature_table: pd.DataFrame, *, seed: int = 0) -> dict[str, float]:
-    """Compute the simulator side of every calibration quantity from a (cleaned) feature table."""
+@dataclass(frozen=True)
+class _HoldoutFit:
+    zoo: str
+    X_train: np.ndarray
+    y_train: np.ndarray
+    X_test: np.ndarray
+    n_classes: int | None
+    seed: int
+    classes: tuple[str, ...] | None
+
+
+def _fit_predict(job: _HoldoutFit) -> np.ndarray:
+    """Fit one zoo model on the hold-out's training part and predict its test part (runs in a worker)."""
+    kwargs = {"n_classes": job.n_classes, "classes": job.classes} if job.n_classes is not None else {}
+    model = build_model(job.zoo, n_features=job.X_train.shape[1], seed=job.seed, **kwargs)
+    return model.fit(job.X_train, job.y_train).predict(job.X_test)
+
+
+def simulator_figures(feature_table: pd.DataFrame, *, seed: int = 0, executor=None) -> dict[str, float]:
+    """Compute the simulator side of every calibration quantity from a (cleaned) feature table.
+
+    ``executor`` (anything with the engine executors' ``map``) runs the five hold-out fits side
+    by side; None fits them in turn here. The figures are the same either way.
+    """
     missing = sorted((set(FEATURES) | {"slip", "label"}) - set(feature_table.columns))
     if missing:
         raise DataError(f"feature table lacks column(s) {missing}")
@@ -61,11 +84,15 @@ def simulator_figures(feature_table: pd.DataFrame, *, seed: int = 0) -> dict[str
     label = feature_table["label"]
     # ZeroR/OneR ties follow the declared label order (Weka), where the table declares one.
     declared = tuple(str(c) for c in label.cat.categories) if isinstance(label.dtype, pd.CategoricalDtype) else None
-    # The workbench's own zoo definitions (what the studies run), not ad-hoc stand-ins.
-    models = {"oner": "one_r", "tree": "j48", "mlp": "mlp"}
-    for name, zoo_name in models.items():
-        model = build_model(zoo_name, n_features=len(FEATURES), n_classes=n_classes, seed=seed, classes=declared)
-        pred = model.fit(X[idx_tr], y[idx_tr]).predict(X[idx_te])
+    # The workbench's own zoo definitions (what the studies run), not ad-hoc stand-ins; the five
+    # fits are independent and seeded, so they run side by side on the executor (same figures).
+    # (the two SVRs, the costliest, first: the pool starts them first)
+    jobs = [_HoldoutFit("svr", X[idx_tr][:, cols], slip[idx_tr], X[idx_te][:, cols], None, seed, None)
+            for cols in ([0, 1, 2, 3], [0])]
+    jobs += [_HoldoutFit(zoo, X[idx_tr], y[idx_tr], X[idx_te], n_classes, seed, declared)
+             for zoo in ("one_r", "j48", "mlp")]
+    preds = (executor.map(_fit_predict, jobs) if executor is not None else [_fit_predict(j) for j in jobs])
+    for name, pred in zip(("oner", "tree", "mlp"), preds[2:], strict=True):
         out[f"{name}_accuracy_pct"] = 100.0 * float(np.mean(pred == y[idx_te]))
         out[f"{name}_kappa"] = float(cohen_kappa_score(y[idx_te], pred))
 
@@ -75,18 +102,14 @@ def simulator_figures(feature_table: pd.DataFrame, *, seed: int = 0) -> dict[str
     out["skew_torque_abs"] = float(stats.skew(feature_table["torque_abs"]))
     out["skew_imu_var_median"] = float(np.median([stats.skew(feature_table[f]) for f in IMU_FEATURES]))
 
-    def mae(cols: list[int]) -> float:
-        reg = build_model("svr", n_features=len(cols), seed=seed).fit(X[idx_tr][:, cols], slip[idx_tr])
-        return float(mean_absolute_error(slip[idx_te], reg.predict(X[idx_te][:, cols])))
-
-    out["mae_all_pct"] = mae([0, 1, 2, 3])
-    out["mae_torque_only_pct"] = mae([0])
+    out["mae_all_pct"] = float(mean_absolute_error(slip[idx_te], preds[0]))
+    out["mae_torque_only_pct"] = float(mean_absolute_error(slip[idx_te], preds[1]))
     out["mae_ratio_torque_only"] = out["mae_torque_only_pct"] / out["mae_all_pct"]
     return out
 
 
 def calibration_table(feature_table: pd.DataFrame, *, seed: int = 0,
-                      paper_figures: str | Path | pd.DataFrame = PAPER_FIGURES) -> pd.DataFrame:
+                      paper_figures: str | Path | pd.DataFrame = PAPER_FIGURES, executor=None) -> pd.DataFrame:
     """Paper vs simulator figures, one row per quantity.
 
     Parameters
@@ -98,6 +121,8 @@ def calibration_table(feature_table: pd.DataFrame, *, seed: int = 0,
         Seed of the hold-out split and the learners.
     paper_figures : path or DataFrame
         The paper side (default ``data/calibration/paper_figures.csv``).
+    executor : optional
+        Runs the hold-out fits side by side (:func:`simulator_figures`).
 
     Returns
     -------
@@ -106,7 +131,7 @@ def calibration_table(feature_table: pd.DataFrame, *, seed: int = 0,
         report (e.g. absolute MAE) carry ``paper = NaN`` and source ``simulator only``.
     """
     paper = paper_figures if isinstance(paper_figures, pd.DataFrame) else load_paper_figures(paper_figures)
-    sim = simulator_figures(feature_table, seed=seed)
+    sim = simulator_figures(feature_table, seed=seed, executor=executor)
     rows = []
     for rec in paper.to_dict("records"):
         q = rec["quantity"]

@@ -48,7 +48,7 @@ def calibration(ctx: StageContext, params: CalibrationParams) -> CalibrationResu
     table = ds.frame.loc[:, list(_NAMES)].rename(columns=_NAMES)
     table["slip"] = ds.frame[ds.continuous].to_numpy()
     table["label"] = ds.frame[ds.target].astype(str).to_numpy()
-    return CalibrationResult(calibration_table(table, seed=ctx.seed), len(table))
+    return CalibrationResult(calibration_table(table, seed=ctx.seed, executor=ctx.executor), len(table))
 
 
 STAGE = calibration
