@@ -296,16 +296,18 @@ def run_search(ctx, family_name: str, family: SearchFamily, features: tuple[str,
                 # Loop until `remaining` trials are complete or pruned (a failed trial does not count),
                 # bounded so a configuration that always fails cannot loop forever.
                 attempts = 0
+                states: list = []  # each trial's final state, from the callback (no re-read of every trial)
                 while finished < remaining and attempts < 2 * remaining:
                     left = None if deadline is None else deadline - time.perf_counter()
                     if left is not None and left <= 0:
                         stopped_by = "timeout"
                         break
+                    n_seen = len(states)
                     study.optimize(obj, n_trials=1, timeout=left, catch=(ValueError,), n_jobs=1,
-                                   gc_after_trial=False, show_progress_bar=False)
+                                   gc_after_trial=False, show_progress_bar=False,
+                                   callbacks=[lambda _s, t: states.append(t.state)])
                     attempts += 1
-                    last = study.get_trials(deepcopy=False)[-1]
-                    if last.state in done_states:
+                    if len(states) > n_seen and states[-1] in done_states:
                         finished += 1
                         advance(1)
     seconds = time.perf_counter() - t0
