@@ -149,3 +149,28 @@ def test_inner_decision_skips_the_deployable_fit_the_nested_estimate_never_reads
     inner = _lighter("decision", study, NestedEstimateParams())
     assert inner.refit is False and study.refit is True
     assert inner.model_copy(update={"refit": True}) == study
+
+
+def test_two_steps_picking_the_same_model_and_features_share_one_outer_refit(tmp_path, monkeypatch):
+    from pathlib import Path
+
+    from workbench.data.splits import outer_folds
+    from workbench.evaluation import ModelSpec
+    from workbench.stages import nested_estimate as ne
+    from workbench.stages._nested_steps import StepPick
+
+    ds = make_toy_dataset(n_per_class=20, n_runs=6)
+    folds, _ = outer_folds(ds.y, ds.groups, 3, seed=0)
+    tree, feats = ModelSpec(name="j48"), tuple(ds.features[:2])
+    picks = [StepPick("tuning", "j48", tree, feats, {"accuracy": 0.5, "kappa": 0.0}),
+             StepPick("decision", "j48", tree, feats, {"accuracy": 0.5, "kappa": 0.0}),
+             StepPick("no selection", "nb", ModelSpec(name="naive_bayes"), feats, {"accuracy": 0.5, "kappa": 0.0})]
+    monkeypatch.setattr(ne, "step_picks", lambda results, dataset: picks)
+    calls = []
+    real = ne.fit_predict_holdout
+    monkeypatch.setattr(ne, "fit_predict_holdout", lambda spec, *a, **k: calls.append(spec.name) or real(spec, *a, **k))
+    job = ne._OuterJob(_config(SMALL), ds, 0, Path(tmp_path), folds[0], NestedEstimateParams(), (), {}, ds.groups, "k")
+    out = ne.run_outer_fold(job)
+    assert sorted(calls) == ["j48", "naive_bayes"]                      # one j48 refit for two steps
+    steps = out.steps.set_index("step")
+    assert steps.loc["tuning", "outer_accuracy"] == steps.loc["decision", "outer_accuracy"]

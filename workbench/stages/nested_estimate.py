@@ -175,9 +175,15 @@ def run_outer_fold(job: _OuterJob) -> OuterFoldResult:
     rows = []
     metrics: dict[str, float] = {}
     confusion = None
+    refits: dict[tuple[str, tuple[str, ...]], Any] = {}
     for pick in picks:
-        _, pred, _, _ = fit_predict_holdout(pick.spec, ds, fold.train, fold.test, seed=ctx.seed_for("nested", model_identity(pick.spec)),
-                                            features=pick.features)
+        # Two steps picking the same model on the same features (the decision keeping the tuned
+        # model) share one refit: same spec, rows and seed, so the same predictions.
+        identity = model_identity(pick.spec)
+        if (identity, pick.features) not in refits:
+            refits[identity, pick.features] = fit_predict_holdout(
+                pick.spec, ds, fold.train, fold.test, seed=ctx.seed_for("nested", identity), features=pick.features)[1]
+        pred = refits[identity, pick.features]
         outer = _score(ds, pred, fold.test)
         rows.append({"step": pick.step, "label": pick.label, "features": " + ".join(pick.features),
                      **{f"inner_{m}": v for m, v in pick.inner.items()},
