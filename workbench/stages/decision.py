@@ -109,10 +109,8 @@ class DecisionParams(StageParams):
         After the choice, McNemar's test on the test set of the chosen model against the
         runner-up and against its default configuration (classification with a test set).
     refit
-        Fit the deployable model (the chosen one on ``splits.train``). The nested estimate's
-        inner chain sets it off when its inner folds have no test part: it refits every pick on
-        the outer training rows itself and never reads the inner decision's estimator, so that
-        fit (the largest of a fold's chain) was thrown away. Without a refit ``estimator`` is None.
+        Fit the deployable model (the chosen one on ``splits.train``); off in the nested
+        estimate's inner chain, which refits each pick itself (``estimator`` is then None).
     """
 
     rule: Literal["rope", "holm"] = "rope"
@@ -297,8 +295,7 @@ class DecisionResult:
     spec, features
         ModelSpec and feature columns of the chosen model (what a later export needs).
     estimator
-        The chosen model fitted on ``splits.train`` (picklable scikit-learn estimator); None when
-        ``refit`` was off (the nested estimate's inner chain).
+        The chosen model fitted on ``splits.train`` (None when ``refit`` was off).
     fold_scores
         The chosen model's FoldScores on the shared folds (out-of-fold predictions).
     choice
@@ -381,12 +378,10 @@ def decision(ctx: StageContext, params: DecisionParams, *, significance: Signifi
                           metric=metric, test_train_ratio=sig.test_train_ratio, correction=sig.correction,
                           alpha=sig.alpha)
     # Only now, with the choice fixed, is the test set read.
-    has_test = ctx.splits.test is not None and len(ctx.splits.test) > 0
-    if params.refit or has_test:
+    if params.refit or (ctx.splits.test is not None and len(ctx.splits.test) > 0):
         estimator, post, notes = evaluate_after_decision(ctx, sig, choice, mcnemar=params.mcnemar)
     else:
-        estimator, post, notes = None, None, ["The deployable model was not fitted (refit: false; the nested "
-                                              "estimate refits each pick on its outer training rows itself)."]
+        estimator, post, notes = None, None, ["The deployable model was not fitted (refit: false)."]
     fs = sig.scores[choice.chosen]
     cv_summary = {f"{m}_{k}": (fs.mean(m) if k == "mean" else fs.std(m)) for m in fs.metrics for k in ("mean", "std")}
     cv_intervals = {m: corrected_cv_interval(v, sig.test_train_ratio).as_list() for m, v in fs.metrics.items()
