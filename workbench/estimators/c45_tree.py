@@ -159,22 +159,29 @@ def _select(settings: GrowSettings, node: Node, columns: list[tuple[np.ndarray, 
     return best_j, weka_split_point(settings.X[:, best_j], splits[best_j].threshold, settings.distinct[best_j])
 
 
-def training_errors(node: Node) -> float:
-    """Training instances the subtree's leaves misclassify (``getTrainingErrors``)."""
-    if node.is_leaf:
-        return _n_incorrect(node.counts)
-    return sum(training_errors(child) for child in node.children)
-
-
 def collapse(node: Node) -> None:
-    """Turn subtrees that do not reduce the training errors into leaves (``collapse``)."""
-    if node.is_leaf:
-        return
-    if training_errors(node) >= _n_incorrect(node.counts) - 1e-3:
-        _make_leaf(node)
-    else:
-        for child in node.children:
-            collapse(child)
+    """Turn subtrees that do not reduce the training errors into leaves (``collapse``).
+
+    Top-down, as Weka: a subtree's training errors do not change when another branch collapses,
+    so they are summed once, bottom-up, before the pass.
+    """
+    errors: dict[int, float] = {}
+
+    def subtree_errors(n: Node) -> float:  # getTrainingErrors
+        errors[id(n)] = (_n_incorrect(n.counts) if n.is_leaf
+                         else sum(subtree_errors(child) for child in n.children))
+        return errors[id(n)]
+
+    subtree_errors(node)
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if n.is_leaf:
+            continue
+        if errors[id(n)] >= _n_incorrect(n.counts) - 1e-3:
+            _make_leaf(n)
+        else:
+            stack.extend(n.children)
 
 
 def _make_leaf(node: Node) -> None:
