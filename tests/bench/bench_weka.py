@@ -16,11 +16,14 @@ exits 0.
    included, as a user running it sees); accuracy = mean ``Percent_correct`` of the 30 folds.
 3. Workbench, end to end: ``workbench -q run`` of a generated study (a temp dir) that reads the
    exported ARFF (``source: table``), 3 x 10 stratified CV (``repeated_kfold``), stages
-   ``baselines`` (the six corresponding zoo models) and ``significance`` -- cold cache, first
+   ``baselines`` (the six corresponding zoo models; Weka's J48 is matched by ``c45``, the C4.5
+   re-implementation, :mod:`workbench.estimators.c45`) and ``significance`` -- cold cache, first
    ``n_jobs: 1`` then ``n_jobs: 2``. Accuracy = mean fold accuracy of the significance stage's
    scores (all 30 folds).
 4. Workbench, per model: :func:`workbench.evaluation.cross_validate` of each model alone on the
    same dataset and folds, wall seconds with the serial executor and with 2 joblib workers.
+   The entropy tree the default studies use as ``j48`` (a CART stand-in) is measured here too and
+   shown beside Weka's J48 as an extra row, outside the six-model totals and the targets.
 
 5. Weka on the workbench's own folds (``--same-folds``; default every scheme but RandomForest,
    ~4 min more): ``tests/bench/weka/SameFolds.java``, compiled here with ``javac``, trains and
@@ -60,12 +63,15 @@ SAME_FOLDS_DEFAULT = ("ZeroR", "OneR", "J48", "SMO", "MultilayerPerceptron")
 SCHEMES: tuple[tuple[str, tuple[str, ...], str], ...] = (
     ("ZeroR", ("weka.classifiers.rules.ZeroR",), "zero_r"),
     ("OneR", ("weka.classifiers.rules.OneR", "-B", "6"), "one_r"),
-    ("J48", ("weka.classifiers.trees.J48",), "j48"),
+    ("J48", ("weka.classifiers.trees.J48",), "c45"),
     ("SMO", ("weka.classifiers.functions.SMO",), "svm"),
     ("RandomForest", ("weka.classifiers.trees.RandomForest", "-I", "100"), "random_forest"),
     ("MultilayerPerceptron", ("weka.classifiers.functions.MultilayerPerceptron",), "mlp"),
 )
 N_FOLDS, N_REPEATS = 10, 3
+#: Zoo models measured beside a Weka scheme but outside the six-model totals: the entropy tree the
+#: default studies use as ``j48`` (a stand-in, not C4.5) against Weka's J48.
+EXTRA: tuple[tuple[str, str], ...] = (("J48", "j48"),)
 
 
 def weka_missing() -> str | None:
@@ -200,7 +206,7 @@ def per_model_walls(table: Path, work: Path, target: str) -> dict:
     out: dict[str, dict] = {"_folds": [(f.train, f.test) for f in splits.folds]}
     with JoblibExecutor(n_jobs=2) as warm:  # start the worker pool once (loky reuses it), outside the timings
         warm.map(abs, [0, 1])
-    for _, _, model in SCHEMES:
+    for model in [m for _, _, m in SCHEMES] + [m for _, m in EXTRA]:
         out[model] = {}
         for workers, executor in (("1", SerialExecutor()), ("2", JoblibExecutor(n_jobs=2))):
             with threadpool_limits(1 if workers == "1" else None):
@@ -242,7 +248,7 @@ def main(argv: list[str] | None = None) -> dict:
         if args.weka_from:
             earlier = json.loads(args.weka_from.read_text())
             weka = {r["model"]: {"seconds": r["weka_s"], "fit_predict_seconds": r["weka_fit_predict_s"],
-                                 "accuracy_pct": r["weka_acc_pct"]} for r in earlier["rows"]}
+                                 "accuracy_pct": r["weka_acc_pct"]} for r in earlier["rows"] if not r.get("extra")}
         elif args.skip_weka:
             weka = {}
         else:
@@ -271,6 +277,19 @@ def main(argv: list[str] | None = None) -> dict:
             **(same_folds_row(same[name], per_model[model]["fold_pct"], w.get("accuracy_pct"))
                if name in same else {}),
         })
+    for name, model in EXTRA:  # beside the six, not in the totals
+        w = weka.get(name, {})
+        acc = per_model[model]["accuracy_pct"]
+        rows.append({
+            "model": f"{name} (stand-in {model})", "zoo": model, "extra": True,
+            "weka_s": None, "weka_fit_predict_s": None,
+            "workbench_1core_s": per_model[model]["1"], "workbench_2workers_s": per_model[model]["2"],
+            "workbench_1core_fit_predict_s": None,
+            "weka_acc_pct": w.get("accuracy_pct"), "workbench_acc_pct": acc,
+            "acc_diff_pt": None if not w else acc - w["accuracy_pct"],
+            **(same_folds_row(same[name], per_model[model]["fold_pct"], w.get("accuracy_pct"))
+               if name in same else {}),
+        })
     weka_total = sum(w["seconds"] for w in weka.values()) if weka else None
     result = {
         "table": {"rows": ds.n_rows, "features": len(ds.features), "classes": list(ds.classes or ())},
@@ -282,7 +301,7 @@ def main(argv: list[str] | None = None) -> dict:
         "workbench_run_2workers_s": wb2["seconds"],
         "speedup_1core": None if weka_total is None else weka_total / wb1["seconds"],
         "speedup_2workers": None if weka_total is None else weka_total / wb2["seconds"],
-        "max_abs_acc_diff_pt": None if not weka else max(abs(r["acc_diff_pt"]) for r in rows),
+        "max_abs_acc_diff_pt": None if not weka else max(abs(r["acc_diff_pt"]) for r in rows if not r.get("extra")),
         "targets": {"speedup_1core": 5.0, "speedup_2workers": 10.0, "max_abs_acc_diff_pt": 0.5},
         "weka_from": str(args.weka_from) if args.weka_from else None,
         "loadavg_at_start": [round(x, 2) for x in load],
@@ -290,7 +309,7 @@ def main(argv: list[str] | None = None) -> dict:
         "cpus": os.cpu_count(),
         "python": platform.python_version(),
     }
-    same_rows = [r for r in rows if "same_folds_diff_pt" in r]
+    same_rows = [r for r in rows if "same_folds_diff_pt" in r and not r.get("extra")]
     result["max_abs_same_folds_diff_pt"] = max((abs(r["same_folds_diff_pt"]) for r in same_rows), default=None)
     result["same_folds_note"] = (
         "same folds: Weka's scheme trained and tested on the workbench's own 30 folds (SameFolds.java), so the "
