@@ -61,14 +61,17 @@ from typing import Literal
 
 import numpy as np
 from scipy.linalg import cho_solve, cholesky, solve_triangular
-from scipy.linalg.lapack import dpotri
 from scipy.optimize import minimize
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.gaussian_process import GaussianProcessRegressor
-from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Kernel, Product, Sum, WhiteKernel
-from sklearn.neighbors import KDTree
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Kernel, WhiteKernel
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted, validate_data
+
+from workbench.estimators.gpr_likelihood import kd_tree_blocks, se_white_matrix, se_white_parts
+from workbench.estimators.gpr_likelihood import se_white_objective as _se_white_objective
+
+__all__ = ["FastGPRegressor", "default_kernel", "kd_tree_blocks"]
 
 
 def default_kernel(n_features: int | None = None) -> Kernel:
@@ -289,7 +292,8 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
         """Exact posterior with fixed hyperparameters (R&W Alg. 2.1), one factorisation in place.
 
         scikit-learn's ``fit(optimizer=None)`` builds the kernel matrix and factorises it twice
-        (once more for ``log_marginal_likelihood_value_``); at n = 9,000 that doubles the cost.
+        (once more for ``log_marginal_likelihood_value_``); at n = 9,000 that doubles the cost. The
+        default kernel family's matrices are built by :func:`~workbench.estimators.gpr_likelihood.se_white_matrix`.
         """
         if self.normalize_y:
             self._y_mean = float(np.mean(y))
@@ -297,7 +301,10 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
         else:
             self._y_mean, self._y_scale = 0.0, 1.0
         y_norm = (y - self._y_mean) / self._y_scale
-        K = self.kernel_(X)
+        # The default kernel family in one buffer (gpr_likelihood.se_white_matrix), any other by scikit-learn.
+        self._se_parts = se_white_parts(self.kernel_)
+        self._center = X.mean(axis=0)
+        K = self.kernel_(X) if self._se_parts is None else se_white_matrix(self._se_parts, X, center=self._center)
         K[np.diag_indices_from(K)] += self.alpha
         try:
             self.L_ = cholesky(K, lower=True, overwrite_a=True, check_finite=False)
@@ -321,7 +328,8 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
         means, stds = [], []
         for start in range(0, X.shape[0], max(1, int(chunk_size))):
             part = X[start : start + chunk_size]
-            K_trans = self.kernel_(part, self.X_train_)
+            K_trans = (self.kernel_(part, self.X_train_) if self._se_parts is None
+                       else se_white_matrix(self._se_parts, part, self.X_train_, center=self._center))
             means.append(K_trans @ self.alpha_)
             if return_std:
                 V = solve_triangular(self.L_, K_trans.T, lower=True, check_finite=False)
@@ -331,90 +339,3 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
         if return_std:
             return mean, (np.concatenate(stds) if stds else np.zeros(0)) * self._y_scale
         return mean
-
-
-def kd_tree_blocks(X: np.ndarray, block_size: int) -> list[np.ndarray]:
-    """Partition the rows of ``X`` into spatial blocks of ``block_size / 2`` to ``block_size`` rows.
-
-    The leaves of scikit-learn's k-d tree (median splits on the widest dimension; a leaf holds
-    ``leaf_size`` to ``2 leaf_size`` points), the kind of spatial blocks of Eidsvik et al. (2014).
-    Every row is in exactly one block; a set of at most ``block_size`` rows is one block.
-    """
-    if len(X) <= block_size:
-        return [np.arange(len(X))]
-    _, order, nodes, _ = KDTree(X, leaf_size=max(1, block_size // 2)).get_arrays()
-    return [np.sort(order[node["idx_start"] : node["idx_end"]]) for node in nodes if node["is_leaf"]]
-
-
-def _se_white_objective(kernel: Kernel):
-    """Log marginal likelihood and gradient for ``C * RBF + WhiteKernel`` without the ``m x m x p`` tensor.
-
-    Returns ``None`` unless ``kernel`` is :func:`default_kernel`'s structure with every
-    hyperparameter free (``theta = [log c, log l_1..l_d (or log l), log s_n^2]``). For that
-    kernel, ``K = c E + (s_n^2 + alpha) I`` with ``E_ij = exp(-1/2 sum_d (x_id - x_jd)^2 / l_d^2)``
-    and (R&W eq. 5.9) ``d log p / d theta_k = 1/2 tr((a a^T - K^-1) dK/dtheta_k)``, ``a = K^-1 y``:
-
-    - ``dK/dlog c = c E``; with ``W = (a a^T - K^-1) o c E`` the gradient is ``sum(W) / 2``;
-    - ``dK/dlog l_d = c E o D_d / l_d^2``, ``D_d,ij = (x_id - x_jd)^2``, and
-      ``sum_ij W_ij D_d,ij = 2 sum_i x_id^2 (W 1)_i - 2 x_d^T W x_d`` (W symmetric): two matrix
-      products instead of ``d`` more ``m x m`` arrays;
-    - ``dK/dlog s_n^2 = s_n^2 I``: ``s_n^2 tr(a a^T - K^-1) / 2``.
-
-    Hand-written because scikit-learn's generic ``eval_gradient`` materialises every
-    ``dK/dtheta_k`` (``m^2 p`` floats: 240 MB and ~5x the time at ``m = 2250``); the test
-    suite checks this against scikit-learn's value and gradient.
-    """
-    if not (isinstance(kernel, Sum) and isinstance(kernel.k1, Product) and isinstance(kernel.k2, WhiteKernel)):
-        return None
-    const, rbf = kernel.k1.k1, kernel.k1.k2
-    if not (isinstance(const, ConstantKernel) and type(rbf) is RBF):
-        return None
-    if any(h.fixed for h in kernel.hyperparameters):
-        return None
-    anisotropic = bool(rbf.anisotropic)
-
-    def objective(theta: np.ndarray, X: np.ndarray, y: np.ndarray, jitter: float):
-        c = np.exp(theta[0])
-        length = np.exp(theta[1:-1])
-        noise = np.exp(theta[-1])
-        Xs = X / length
-        sq = np.einsum("ij,ij->i", Xs, Xs)
-        # exp(-0.5 * max(sq_i + sq_j - 2 x_i.x_j, 0)) in one buffer: the same operations in the same
-        # order as the expression, without its five temporaries (~half the time at m = 550).
-        E = sq[:, None] + sq[None, :]
-        G = Xs @ Xs.T
-        G *= 2.0
-        E -= G
-        del G
-        np.maximum(E, 0.0, out=E)
-        E *= -0.5
-        np.exp(E, out=E)
-        Kf = c * E
-        K = Kf.copy()
-        K[np.diag_indices_from(K)] += noise + jitter
-        try:
-            L = cholesky(K, lower=True, overwrite_a=True, check_finite=False)
-        except np.linalg.LinAlgError:
-            return -np.inf, np.zeros_like(theta)
-        a = cho_solve((L, True), y, check_finite=False)
-        value = -0.5 * y @ a - np.log(np.diag(L)).sum() - 0.5 * len(y) * np.log(2.0 * np.pi)
-        # K^-1 from the factor (LAPACK potri: ~n^3/3 flops after the factorisation, a third of
-        # solving against the identity); potri fills the lower triangle only.
-        K_inv, info = dpotri(L, lower=1, overwrite_c=1)
-        if info != 0:
-            return -np.inf, np.zeros_like(theta)
-        # potri leaves the strict upper triangle as it found it: zero, since L is lower triangular.
-        # Symmetrise in place: adding the transpose doubles the diagonal exactly, halving restores it.
-        K_inv += K_inv.T
-        K_inv[np.diag_indices_from(K_inv)] *= 0.5
-        inner = np.outer(a, a)
-        inner -= K_inv
-        W = inner * Kf
-        row = W.sum(axis=1)
-        S = 2.0 * (X**2).T @ row - 2.0 * np.einsum("id,id->d", X, W @ X)  # sum_ij W_ij (x_id - x_jd)^2
-        grad_length = 0.5 * S / length**2 if anisotropic else np.array([0.5 * S.sum() / length[0] ** 2])
-        grad = np.concatenate([[0.5 * row.sum()], grad_length, [0.5 * noise * np.trace(inner)]])
-        return value, grad
-
-    return objective
-
