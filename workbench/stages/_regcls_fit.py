@@ -64,6 +64,20 @@ def run_regressor(job: RegJob) -> dict[str, Any]:
             "fit": t1 - t0, "predict": t2 - t1, "info": info, "n_train": len(job.train)}
 
 
+#: Relative cost of one fit per kind at the same training rows (profile of the default study, session 6:
+#: one hold-out fold of 8,803 rows took GPR 38, KRR 15, SVR 6 CPU seconds); other regressors are cheap.
+_KIND_COST = {"gpr": 6.0, "krr": 2.5, "svr": 1.0}
+
+
+def job_cost(job: RegJob) -> float:
+    """Rough relative cost of ``job`` (only the submission order depends on it): kind weight x ``n_train^2``.
+
+    Kernel methods cost between ``O(n^2)`` (SVR, predictions) and ``O(n^3)`` (Cholesky); the square
+    orders the default study's fits as their measured times do.
+    """
+    return _KIND_COST.get(job.spec.kind, 0.05) * (len(job.train) / 1000.0) ** 2
+
+
 def gpr_path_choice(jobs: list[RegJob], settings: RegressorSettings, *, budget_seconds: float,
                     path: Literal["auto", "exact", "fast"]) -> PathChoice | None:
     """One exact-or-fast choice for every GPR job, by estimated cost (:func:`~workbench.estimators.gpr_cost.choose_path`).

@@ -75,7 +75,7 @@ from workbench.evaluation.regressors import (
     RegressorSettings,
     RegressorSpec,
 )
-from workbench.stages._regcls_fit import RegJob, gpr_path_choice, run_regressor
+from workbench.stages._regcls_fit import RegJob, gpr_path_choice, job_cost, run_regressor
 from workbench.stages._regcls_results import (
     ModelRun,
     ProtocolResult,
@@ -302,8 +302,14 @@ def regression_vs_classification(ctx: StageContext, params: RegressionVsClassifi
         if choice.seconds() / workers >= params.estimate_announce_seconds:
             ctx.progress.estimate("regression_vs_classification", choice.seconds() / workers,
                                   f"{choice.n_fits} GPR fits ({choice.path} path)", workers)
+    # Costliest first (longest-processing-time order), so no long fit starts alone at the tail of the
+    # batch; the outputs are put back in job order (each job carries its own seed: results do not move).
+    order = sorted(range(len(jobs)), key=lambda k: -job_cost(jobs[k]))
     with ctx.progress.task("regression_vs_classification: regressor fits", total=len(jobs)) as advance:
-        outputs = ctx.executor.map(run_regressor, jobs, on_done=advance)
+        done = ctx.executor.map(run_regressor, [jobs[k] for k in order], on_done=advance)
+    outputs: list = [None] * len(jobs)
+    for k, out in zip(order, done, strict=True):
+        outputs[k] = out
 
     protocols: dict[str, ProtocolResult] = {}
     gpr_rows, tune_rows = [], []
