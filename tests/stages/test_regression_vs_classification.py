@@ -243,3 +243,78 @@ def test_dropping_a_protocol_leaves_the_others_unchanged(result, tmp_path):
         pd.testing.assert_frame_equal(two.protocols[name].tests, full.protocols[name].tests)
     pd.testing.assert_frame_equal(two.ablation.drop(columns="fit_seconds"), full.ablation.drop(columns="fit_seconds"))
     assert "repeated_cv_minus_lro" not in two.flattery and "holdout_minus_lro" in two.flattery
+
+
+# ----------------------------------------------------------------- undefined fold metrics (issue #21)
+
+ONE_KRR = {**FAST, "regressors": [{"kind": "krr", "grid": {"alpha": [0.1], "gamma": [0.5]}}], "classifiers": [],
+           "protocols": ["leave_runs_out"], "ablation": False, "runs_splits": None}
+
+
+def test_r2_on_a_constant_target_fold_is_undefined_and_named(tmp_path):
+    from dataclasses import replace
+
+    ds = make_toy_dataset()
+    frame = ds.frame.copy()
+    frame.loc[frame["run"] == 0, "slip"] = 45.0  # run 0: one constant slip, all "moderate"
+    frame.loc[frame["run"] == 0, "slip_class"] = "moderate"
+    ds = replace(ds, frame=frame)
+    res = STAGE(make_toy_context(ds, protocol="holdout", n_splits=3, n_repeats=1, workdir=tmp_path),
+                RegressionVsClassificationParams(**ONE_KRR))
+    run = res.protocols["leave_runs_out"].models["KRR"]
+    r2 = run.metrics["r2"]
+    assert len(r2) == 6 and np.isnan(r2).sum() == 1  # one fold per run; only run 0's R^2 is undefined
+    assert np.isfinite(run.metrics["mae"]).all() and np.isfinite(run.metrics["accuracy"]).all()
+    assert run.mean("r2") == pytest.approx(np.mean(r2[np.isfinite(r2)]))
+    row = res.protocols["leave_runs_out"].table.set_index("model").loc["KRR"]
+    assert row["r2_mean"] == pytest.approx(run.mean("r2"))
+    notes = [n for n in res.notes if n.startswith("R^2 undefined")]
+    assert len(notes) == 1  # one per fold, for the baselines and KRR alike
+    assert "fold 1 (test run 0)" in notes[0] and "leave_runs_out" in notes[0] and "slip = 45" in notes[0]
+
+
+class _NaNOnSecondFit:
+    """A regressor whose second fit predicts NaN for its first test row (a model that breaks on one fold)."""
+
+    fits = 0
+
+    def fit(self, X, y):
+        type(self).fits += 1
+        self.broken_, self.mean_ = type(self).fits == 2, float(np.mean(y))
+        return self
+
+    def predict(self, X):
+        out = np.full(len(X), self.mean_)
+        if self.broken_:
+            out[0] = np.nan
+        return out
+
+
+def test_nan_prediction_on_one_fold_is_a_user_error_naming_the_fit(tmp_path, monkeypatch):
+    from workbench.errors import UserError
+    from workbench.stages import _regcls_fit
+
+    real = _regcls_fit.build_regressor
+    monkeypatch.setattr(_NaNOnSecondFit, "fits", 0)
+    monkeypatch.setattr(_regcls_fit, "build_regressor", lambda spec, settings, d, seed: (
+        _NaNOnSecondFit() if spec.display == "broken" else real(spec, settings, d, seed)))
+    params = RegressionVsClassificationParams(**{**ONE_KRR, "regressors": [
+        {"kind": "sklearn", "estimator": "sklearn.dummy.DummyRegressor", "label": "broken"}]})
+    ctx = make_toy_context(protocol="holdout", n_splits=3, n_repeats=1, workdir=tmp_path)  # n_jobs 1: in process
+    with pytest.raises(UserError) as err:
+        STAGE(ctx, params)
+    msg = str(err.value)
+    assert "model 'broken'" in msg and "under protocol leave_runs_out" in msg and "fold 2" in msg
+    assert "(test run " in msg and "non-finite prediction for 1 of its" in msg and "mae, rmse, r2 and accuracy" in msg
+
+
+def test_job_cost_orders_the_default_fits_as_measured():
+    from workbench.evaluation.regressors import RegressorSettings
+    from workbench.stages._regcls_fit import RegJob, job_cost
+
+    def job(kind, n):
+        return RegJob(RegressorSpec(kind=kind), RegressorSettings(), np.zeros((1, 1)), np.zeros(1), np.arange(n),
+                      np.arange(1), 0, False)
+
+    costs = [job_cost(job(k, 8800)) for k in ("gpr", "krr", "svr")] + [job_cost(job("gpr", 3000))]
+    assert costs == sorted(costs, reverse=True)

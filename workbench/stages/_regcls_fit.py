@@ -17,6 +17,7 @@ import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.pipeline import Pipeline
 
+from workbench.errors import UserError
 from workbench.estimators.gpr_cost import PathChoice, choose_path
 from workbench.estimators.subsample_search import SubsampleGridSearchRegressor
 from workbench.evaluation.regressors import RegressorSettings, RegressorSpec, build_regressor
@@ -34,6 +35,8 @@ class RegJob:
     test: np.ndarray
     seed: int
     want_std: bool
+    where: str = ""
+    """The fit named for an error message: model, protocol, fold and test runs."""
 
 
 def run_regressor(job: RegJob) -> dict[str, Any]:
@@ -52,6 +55,9 @@ def run_regressor(job: RegJob) -> dict[str, Any]:
     else:
         pred = est.predict(job.X[job.test])
     t2 = time.perf_counter()
+    _check_finite(job, np.asarray(pred, float), "prediction")
+    if std is not None:
+        _check_finite(job, np.asarray(std, float), "predictive standard deviation")
     info: dict[str, Any] = {}
     final = est.named_steps["model"] if isinstance(est, Pipeline) else est
     if job.spec.kind == "gpr":
@@ -62,6 +68,25 @@ def run_regressor(job: RegJob) -> dict[str, Any]:
                 "n_tune": final.n_tune_}
     return {"pred": np.asarray(pred, float), "std": None if std is None else np.asarray(std, float),
             "fit": t1 - t0, "predict": t2 - t1, "info": info, "n_train": len(job.train)}
+
+
+def _check_finite(job: RegJob, values: np.ndarray, what: str) -> None:
+    """A UserError naming the fit when a regressor returned a NaN or infinite ``what`` (issue #21).
+
+    Raised in the worker as soon as the fit returns, not after every other fit of the stage: a model
+    that cannot predict some test rows leaves its MAE, RMSE, R^2 and class accuracy undefined on that
+    fold, and a mean or paired test over folds would hide it.
+    """
+    bad = ~np.isfinite(values)
+    if not bad.any():
+        return
+    first = int(np.flatnonzero(bad)[0])
+    raise UserError(
+        f"stages.regression_vs_classification.regressors: {job.where or f'regressor {job.spec.display!r}'} "
+        f"returned a non-finite {what} for {int(bad.sum())} of its {len(values)} test rows (first: "
+        f"{values[first]!r} at data row {int(job.test[first])}), so its mae, rmse, r2 and accuracy are undefined on "
+        "that fold; check the regressor's params (or its inputs) or remove it from 'regressors'"
+    )
 
 
 #: Relative cost of one fit per kind at the same training rows (profile of the default study, session 6:

@@ -19,6 +19,7 @@ import pandas as pd
 from workbench.data.splits import Splits
 from workbench.evaluation import ModelSpec, cross_validate
 from workbench.evaluation.cross_validation import discretise_codes
+from workbench.evaluation.fold_fit import describe_fit
 from workbench.stats import (
     adjust_pvalues,
     all_pairs,
@@ -61,13 +62,19 @@ class ModelRun:
     std: np.ndarray | None = None
     """GPR predictive standard deviation, same layout as ``value``."""
     fold_info: tuple[dict, ...] = ()
+    undefined: tuple[str, ...] = ()
+    """One sentence per fold where a metric is undefined (NaN in ``metrics``): R^2 on a constant-target fold."""
 
     def mean(self, m: str) -> float:
-        return float(np.mean(self.metrics[m]))
+        """Mean over the folds where ``m`` is defined (NaN when it is defined on none)."""
+        v = self.metrics[m]
+        v = v[np.isfinite(v)]
+        return float(np.mean(v)) if v.size else float("nan")
 
     def std_of(self, m: str) -> float:
         v = self.metrics[m]
-        return float(np.std(v, ddof=1)) if len(v) > 1 else 0.0
+        v = v[np.isfinite(v)]
+        return float(np.std(v, ddof=1)) if len(v) > 1 else (0.0 if len(v) else float("nan"))
 
 
 @dataclass(frozen=True)
@@ -132,8 +139,27 @@ class RegressionVsClassificationResult:
 # --------------------------------------------------------------------------- scoring
 
 
-def regressor_run(label: str, outputs: list[dict], splits: Splits, ds, labels, edges, fold_ids) -> ModelRun:
-    """Scores of one regressor under one protocol: continuous metrics and those of its cut into classes."""
+def fold_regression_scores(y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, float]:
+    """MAE, RMSE and R^2 of one fold (:func:`workbench.stats.regression_scores`), R^2 NaN on a constant target.
+
+    ``R^2 = 1 - SS_res / SS_tot`` with ``SS_tot = sum (y - mean y)^2 = 0`` when every test row has the
+    same target (a single short run held out): the ratio is undefined, so the fold carries NaN,
+    is left out of the R^2 mean and is named in the notes, rather than the 0 / 1 that
+    scikit-learn's ``force_finite`` convention would put into a mean (issue #21).
+    """
+    scores = regression_scores(y_true, y_pred)
+    if np.ptp(y_true) == 0:
+        scores["r2"] = float("nan")
+    return scores
+
+
+def regressor_run(label: str, outputs: list[dict], splits: Splits, ds, labels, edges, fold_ids,
+                  protocol: str = "") -> ModelRun:
+    """Scores of one regressor under one protocol: continuous metrics and those of its cut into classes.
+
+    R^2 on a fold whose test target is constant is undefined (:func:`fold_regression_scores`): NaN in
+    ``metrics["r2"]``, one sentence in ``undefined`` naming protocol, fold and test runs.
+    """
     y_cont, y_true = ds.y_continuous, ds.y
     n_rep = max(f.repeat for f in splits.folds) + 1
     code = np.full((n_rep, splits.n_rows), -1, np.int16)
@@ -141,12 +167,18 @@ def regressor_run(label: str, outputs: list[dict], splits: Splits, ds, labels, e
     std = np.full((n_rep, splits.n_rows), np.nan, np.float32) if outputs[0]["std"] is not None else None
     metrics: dict[str, list[float]] = {}
     cm = np.zeros((len(labels), len(labels)), np.int64)
+    undefined: list[str] = []
     for i, out in zip(fold_ids, outputs, strict=True):
         fold = splits.folds[i]
         c = discretise_codes(out["pred"], edges)
         pred_labels = np.asarray(labels, object)[c]
         scores = classification_scores(y_true[fold.test], pred_labels, labels, kappa_undefined=UNDEFINED_KAPPA)
-        scores.update(regression_scores(y_cont[fold.test], out["pred"]))
+        scores.update(fold_regression_scores(y_cont[fold.test], out["pred"]))
+        if not np.isfinite(scores["r2"]):
+            where = describe_fit(label, fold, ds.groups, ds.group).removeprefix(f"model '{label}', ")
+            undefined.append(f"R^2 undefined on {where}{f' under protocol {protocol}' if protocol else ''}: every "
+                             f"test row has {ds.continuous} = {float(y_cont[fold.test][0]):g}; the fold is left out "
+                             "of every regressor's R^2 mean and of any paired test on R^2")
         for k, v in scores.items():
             metrics.setdefault(k, []).append(float(v))
         cm += confusion_matrix(y_true[fold.test], pred_labels, labels)
@@ -156,7 +188,7 @@ def regressor_run(label: str, outputs: list[dict], splits: Splits, ds, labels, e
             std[fold.repeat, fold.test] = out["std"]
     return ModelRun(label, "regressor", {k: np.asarray(v) for k, v in metrics.items()},
                     np.asarray([o["fit"] for o in outputs]), np.asarray([o["predict"] for o in outputs]), cm, code,
-                    value, std, tuple(o["info"] for o in outputs))
+                    value, std, tuple(o["info"] for o in outputs), tuple(undefined))
 
 
 def classifier_run(spec: ModelSpec, splits: Splits, ds, labels, executor, seed: int) -> ModelRun:
@@ -217,7 +249,7 @@ def paired_tests(models: dict[str, ModelRun], splits: Splits, ds, labels, *, met
         return frame, "McNemar (single hold-out test set)"
     for metric in metrics:
         scores = {k: r.metrics[metric] for k, r in models.items() if metric in r.metrics}
-        if len(scores) < 2:
+        if len(scores) < 2 or not all(np.isfinite(v).all() for v in scores.values()):  # undefined on a fold
             continue
         frame = all_pairs(scores, corrected_ttest, alpha=alpha, correction=correction,
                           test_train_ratio=splits.test_train_ratio)

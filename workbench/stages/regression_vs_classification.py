@@ -68,6 +68,7 @@ from workbench.engine.stage import StageParams, stage
 from workbench.errors import ConfigError
 from workbench.evaluation import ModelSpec, model_label
 from workbench.evaluation.cross_validation import discretise_codes, fold_seed
+from workbench.evaluation.fold_fit import describe_fit
 from workbench.evaluation.models import coerce_models, model_identity
 from workbench.evaluation.regressors import (
     BASELINE_REGRESSORS,
@@ -82,6 +83,7 @@ from workbench.stages._regcls_results import (
     RegressionVsClassificationResult,
     classifier_run,
     flattery,
+    fold_regression_scores,
     gpr_calibration,
     gpr_series,
     leaderboard,
@@ -89,7 +91,7 @@ from workbench.stages._regcls_results import (
     regressor_run,
 )
 from workbench.stages.context import StageContext
-from workbench.stats import classification_scores, regression_scores
+from workbench.stats import classification_scores
 from workbench.stats.metrics import UNDEFINED_KAPPA
 
 #: Wall seconds (estimated, on the executor's workers) from which the stage announces its estimate.
@@ -272,7 +274,8 @@ def regression_vs_classification(ctx: StageContext, params: RegressionVsClassifi
         for spec in main_specs:
             for i, fold in enumerate(splits.folds):
                 seed = fold_seed(ctx.seed, f"{pname}/{model_identity(spec)}", i)
-                jobs.append(RegJob(spec, settings, X, y_cont, fold.train, fold.test, seed, True))
+                where = f"{describe_fit(spec.display, fold, ds.groups, ds.group)} under protocol {pname}"
+                jobs.append(RegJob(spec, settings, X, y_cont, fold.train, fold.test, seed, True, where))
                 index.append(("main", pname, i))
     ablation_jobs: list[tuple[str, tuple[str, ...]]] = []
     ablation_note = ""
@@ -290,7 +293,8 @@ def regression_vs_classification(ctx: StageContext, params: RegressionVsClassifi
             for subset in subsets:
                 cols = [features.index(f) for f in subset]
                 seed = fold_seed(ctx.seed, f"ablation/{model_identity(spec)}/{'+'.join(subset)}", 0)
-                jobs.append(RegJob(spec, settings, X[:, cols], y_cont, train, fold.test, seed, False))
+                where = f"model '{spec.display}' on features {' + '.join(subset)} (ablation, hold-out test rows)"
+                jobs.append(RegJob(spec, settings, X[:, cols], y_cont, train, fold.test, seed, False, where))
                 index.append(("ablation", spec.display, len(ablation_jobs)))
                 ablation_jobs.append((spec.display, subset))
     choice = gpr_path_choice(jobs, settings, budget_seconds=params.gpr_exact_budget, path=params.gpr_path)
@@ -318,8 +322,9 @@ def regression_vs_classification(ctx: StageContext, params: RegressionVsClassifi
         for spec in main_specs:
             outs = [o for o, (kind, p, _), j in zip(outputs, index, jobs, strict=True)
                     if kind == "main" and p == pname and j.spec is spec]
-            run = regressor_run(spec.display, outs, splits, ds, labels, edges, range(len(splits.folds)))
+            run = regressor_run(spec.display, outs, splits, ds, labels, edges, range(len(splits.folds)), pname)
             models[spec.display] = run
+            notes.extend(n for n in run.undefined if n not in notes)  # one note per fold, not per model
             for i, info in enumerate(run.fold_info):
                 if spec.kind == "gpr":
                     gpr_rows.append({"protocol": pname, "model": spec.display, "fold": i,
@@ -350,7 +355,7 @@ def regression_vs_classification(ctx: StageContext, params: RegressionVsClassifi
         label, subset = ablation_jobs[k]
         fold = plan["holdout"][0].folds[0]
         pred_labels = np.asarray(labels, object)[discretise_codes(out["pred"], edges)]
-        sc = regression_scores(y_cont[fold.test], out["pred"])
+        sc = fold_regression_scores(y_cont[fold.test], out["pred"])
         cl = classification_scores(ds.y[fold.test], pred_labels, labels, kappa_undefined=UNDEFINED_KAPPA)
         ab_rows.append({"regressor": label, "subset": " + ".join(subset), "n_features": len(subset),
                         "is_full": subset == features, "is_torque_only": bool(torque) and subset == torque,
