@@ -70,6 +70,17 @@ def test_regressor_predicts_as_onedal():
     assert _no_onedal_state(ours)
 
 
+def test_multi_output_regressor_is_what_sklearnex_falls_back_to():
+    # oneDAL has no multi-output forest: sklearnex fits scikit-learn's; ours goes there directly.
+    X, Y = make_regression(800, 4, n_targets=2, noise=5.0, random_state=0)
+    ours = OneDALRandomForestRegressor(n_estimators=10, random_state=3).fit(X[:600], Y[:600])
+    theirs = FastRegressor(n_estimators=10, random_state=3).fit(X[:600], Y[:600])
+    plain = RandomForestRegressor(n_estimators=10, random_state=3).fit(X[:600], Y[:600])
+    np.testing.assert_array_equal(ours.predict(X[600:]), theirs.predict(X[600:]))
+    np.testing.assert_array_equal(ours.predict(X[600:]), plain.predict(X[600:]))
+    assert ours.predict(X[600:]).shape == (200, 2) and _no_onedal_state(ours)
+
+
 #: Bootstrap resampling is not a reweighting; scikit-learn's own forests fail this check too.
 _BOOTSTRAP = "bootstrap draws rows, so weights are not repeated rows (scikit-learn's forests fail it as well)"
 

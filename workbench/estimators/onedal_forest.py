@@ -63,6 +63,12 @@ class OneDALRandomForestRegressor(RandomForestRegressor):
     """:class:`~sklearn.ensemble.RandomForestRegressor` whose trees oneDAL grows (see module doc)."""
 
     def fit(self, X: Any, y: Any, sample_weight: Any = None) -> OneDALRandomForestRegressor:
+        shape = getattr(y, "shape", ())  # no array function on array-likes (scikit-learn's estimator checks)
+        if len(shape) == 2 and shape[1] > 1:
+            # oneDAL grows single-output forests only: sklearnex falls back to scikit-learn's own fit for a
+            # multi-output target (the rover study's slip_x, slip_y). Going there directly gives the same
+            # forest (tested) without sklearnex's import (~0.5 s per worker process) and dispatch.
+            return super().fit(X, y, sample_weight=sample_weight)
         from sklearnex.ensemble import RandomForestRegressor as FastForest
 
         fast = FastForest(**self.get_params()).fit(X, y, sample_weight=sample_weight)
