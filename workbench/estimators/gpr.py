@@ -279,8 +279,13 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
             return -value, -grad
 
         start = self.kernel_.theta
-        start_value, _ = negative(start)
-        result = minimize(negative, start, jac=True, method="L-BFGS-B", bounds=self.kernel_.bounds)
+        first = negative(start)
+        start_value = first[0]
+
+        def negative_reusing_start(theta):  # L-BFGS-B evaluates the start first: one block pass, not two
+            return (first[0], first[1].copy()) if np.array_equal(theta, start) else negative(theta)
+
+        result = minimize(negative_reusing_start, start, jac=True, method="L-BFGS-B", bounds=self.kernel_.bounds)
         theta, value = (result.x, result.fun) if result.fun < start_value else (start, start_value)
         self.kernel_ = self.kernel_.clone_with_theta(theta)
         self.hyperparameter_method_ = "local_blocks"
