@@ -134,6 +134,10 @@ def _lighter(name: str, p: Any, params: NestedEstimateParams) -> Any:
         return p.model_copy(update={"sffs_max_features": cap})
     if name == "significance":
         return p.model_copy(update={"mcnemar": False, "five_by_two": False})
+    if name == "decision":
+        # run_outer_fold refits each pick on the outer training rows; the inner decision's own
+        # deployable fit (the chosen model on the same rows, another seed) was never read.
+        return p.model_copy(update={"refit": False})
     return p
 
 
@@ -171,9 +175,15 @@ def run_outer_fold(job: _OuterJob) -> OuterFoldResult:
     rows = []
     metrics: dict[str, float] = {}
     confusion = None
+    refits: dict[tuple[str, tuple[str, ...]], Any] = {}
     for pick in picks:
-        _, pred, _, _ = fit_predict_holdout(pick.spec, ds, fold.train, fold.test, seed=ctx.seed_for("nested", model_identity(pick.spec)),
-                                            features=pick.features)
+        # Two steps picking the same model on the same features (the decision keeping the tuned
+        # model) share one refit: same spec, rows and seed, so the same predictions.
+        identity = model_identity(pick.spec)
+        if (identity, pick.features) not in refits:
+            refits[identity, pick.features] = fit_predict_holdout(
+                pick.spec, ds, fold.train, fold.test, seed=ctx.seed_for("nested", identity), features=pick.features)[1]
+        pred = refits[identity, pick.features]
         outer = _score(ds, pred, fold.test)
         rows.append({"step": pick.step, "label": pick.label, "features": " + ".join(pick.features),
                      **{f"inner_{m}": v for m, v in pick.inner.items()},
