@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from scipy.linalg import solve_triangular
 
+from workbench.estimators.gpr_likelihood import se_white_matrix
 from workbench.estimators.introspection import is_gp
 from workbench.stats.gaussian import gaussian_class_probabilities
 
@@ -186,10 +187,16 @@ def _gp_fn(gpr: Any, want_std: bool) -> RowFn:
     else:
         y_std, y_mean = gpr._y_scale, gpr._y_mean
     L = gpr.L_
+    # FastGPRegressor builds its default kernel family's matrices itself (one buffer): the same
+    # function here, so a row gives the estimator's own numbers, not scikit-learn's to rounding
+    parts, center = getattr(gpr, "_se_parts", None), getattr(gpr, "_center", None)
+
+    def k_row(xr):
+        return kernel(xr, X_train) if parts is None else se_white_matrix(parts, xr, X_train, center=center)
 
     def gp(x):
         xr = x[None, :]
-        k = kernel(xr, X_train)
+        k = k_row(xr)
         mean = float(np.squeeze(y_std * (k @ alpha) + y_mean))
         if not want_std:
             return mean, None

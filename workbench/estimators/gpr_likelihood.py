@@ -88,8 +88,10 @@ def se_white_matrix(parts: SEWhiteParts, A: np.ndarray, B: np.ndarray | None = N
     """
     ref = A if B is None else B
     mu = ref.mean(axis=0) if center is None else center
-    As = (A - mu) / parts.length
-    Bs = As if B is None else (B - mu) / parts.length
+    # C order whatever the callers' layout, so the matrix product (and its rounding) is the same
+    # for a feature table read from a file and for the array the model was fitted on
+    As = np.ascontiguousarray((A - mu) / parts.length)
+    Bs = As if B is None else np.ascontiguousarray((B - mu) / parts.length)
     K = As @ Bs.T
     K *= -2.0
     K += np.einsum("ij,ij->i", As, As)[:, None]
