@@ -91,3 +91,31 @@ def test_cleaning_reports_dropped_count():
     assert list(kept["x"]) == [1, 2, 3]
     with pytest.raises(DataError):
         drop_out_of_range_slip(pd.DataFrame({"a": [1]}))
+
+
+def test_label_spec_scalar_and_vector_class_of_a_slip_estimate():
+    # hand case: edges (30, 60) -> [-inf, 30) low, [30, 60) moderate, [60, inf) high
+    spec = LabelSpec()
+    values = [-5.0, 0.0, 29.999, 30.0, 59.999, 60.0, 150.0]
+    expected = ["low", "low", "low", "moderate", "moderate", "high", "high"]
+    assert [spec.class_of(v) for v in values] == expected
+    assert list(spec.classes_of(np.array(values))) == expected
+    # a NaN estimate falls in the last class, as numpy.searchsorted / digitize put it
+    assert spec.class_of(float("nan")) == "high" and list(spec.classes_of(np.array([np.nan]))) == ["high"]
+
+
+def test_label_spec_class_probabilities_hand_case():
+    # N(30, 10^2): P(v < 30) = 0.5, P(30 <= v < 60) = Phi(3) - 0.5 = 0.49865, P(v >= 60) = 0.00135
+    p = LabelSpec().class_probabilities(np.array([30.0]), np.array([10.0]))[0]
+    np.testing.assert_allclose(p, [0.5, 0.4986501, 0.0013499], atol=1e-6)
+
+
+def test_label_spec_from_a_model_files_classes_and_edges():
+    three = LabelSpec.from_classes(["low", "moderate", "high"], [30, 60])
+    assert three == LabelSpec() and three.manifest_fields() == {"classes": ["low", "moderate", "high"],
+                                                                 "class_edges": [30.0, 60.0]}
+    four = LabelSpec.from_classes(["low", "moderate", "high", "embedded"], [30.0, 60.0])
+    assert four.embedding and four.names == ("low", "moderate", "high")
+    assert LabelSpec.from_classes(**four.manifest_fields()) == four
+    with pytest.raises(ValueError, match="one more entry"):
+        LabelSpec.from_classes(["low", "high"], [30.0, 60.0])

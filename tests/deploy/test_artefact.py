@@ -210,3 +210,19 @@ def test_missing_file_and_bad_arguments(tmp_path):
         export(tmp_path, "tree_reg", class_edges=None)
     with pytest.raises(ArtefactError, match="does not produce"):
         export(tmp_path, "j48", features=("torque_abs", "var_accel_x", "var_gyro_y", "var_gyro_x"))
+
+
+def test_a_four_class_model_file_reads_as_a_label_spec_with_embedding(tmp_path):
+    # an embedding study exports classes low/moderate/high/embedded with the two slip edges
+    from workbench.data.labels import LabelSpec
+
+    model = load_model(export(tmp_path, "j48", classes=[*CLASSES, "embedded"]))
+    assert model.labels == LabelSpec(edges=tuple(EDGES), names=tuple(CLASSES), embedding=True)
+    assert model.labels.manifest_fields() == {"classes": model.manifest["classes"],
+                                              "class_edges": model.manifest["class_edges"]}
+    # a classifier predicts its own classes_: the file's class column is the model's, never a cut
+    got = model.predict_table(_table())
+    assert set(got["class"]) <= set(CLASSES)
+    # a regressor whose classes the edges cannot cut is refused at export
+    with pytest.raises(ArtefactError, match="need 3 classes"):
+        export(tmp_path, "tree_reg", classes=[*CLASSES, "embedded"])

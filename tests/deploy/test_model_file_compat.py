@@ -35,3 +35,12 @@ def test_a_main_model_file_loads_and_predicts_as_written(name):
     np.testing.assert_allclose(got[numeric].to_numpy(float), expected[numeric].to_numpy(float), rtol=0, atol=1e-9)
     online = OnlineSlipEstimator(model).update_many(raw_run(123)[list(recipe.raw_columns())].to_numpy())
     assert [e.slip_class for e in online] == expected["class"].tolist()
+
+
+def test_an_old_model_file_reads_as_a_label_spec():
+    # the v1 fields classes / class_edges (or a DiscretisedRegressor's own edges) become the one LabelSpec
+    from workbench.data.labels import LabelSpec
+
+    for name in ("j48", "discretised"):
+        model = load_model(FIXTURES / f"main_20b601c_{name}.wbm")
+        assert model.labels == LabelSpec(edges=(30.0, 60.0), names=("low", "moderate", "high"))

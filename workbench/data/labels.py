@@ -25,6 +25,8 @@ run, because the logged slip of an embedded wheel reads ~0 % (both velocities ~0
 
 from __future__ import annotations
 
+from bisect import bisect_right
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,6 +36,7 @@ from pydantic import model_validator
 from workbench.data.spec_model import SpecModel
 from workbench.errors import ConfigError, DataError
 from workbench.estimators.discretised import class_codes
+from workbench.stats.gaussian import gaussian_class_probabilities
 
 
 @dataclass(frozen=True)
@@ -53,8 +56,10 @@ class LabelSpec(SpecModel):
     """The slip classes: edges in percent, class names, and whether the ``embedded`` class is added.
 
     The one label specification of the workbench: ``labels`` of a study file, the labelling of raw
-    runs (:func:`add_labels`), and the classes a model file gives a slip estimate (``classes`` and
-    ``class_edges`` of its manifest).
+    runs (:func:`add_labels`), the classes a model file gives a slip estimate (``classes`` and
+    ``class_edges`` of its manifest: :meth:`from_classes` / :meth:`manifest_fields`), and the
+    class of a slip estimate in batch prediction, the online estimator and the fast path
+    (:meth:`class_of`, :meth:`class_probabilities`).
 
     Attributes
     ----------
@@ -91,6 +96,43 @@ class LabelSpec(SpecModel):
     def classify(self, slip: np.ndarray | pd.Series) -> np.ndarray:
         """Class name per slip value by the edges (:func:`slip_classes`; ``embedded`` is never given here)."""
         return slip_classes(slip, self.edges, self.names)
+
+    def class_of(self, value: float) -> str:
+        """Class name of one slip value: ``names[i]`` when ``edges[i-1] <= value < edges[i]``.
+
+        The scalar form of :meth:`classify` for the per-sample fast path (same convention as
+        :func:`~workbench.estimators.discretised.class_codes`; a NaN falls in the last class, as
+        :func:`numpy.searchsorted` puts it). Never ``embedded``, which no slip value gives.
+        """
+        return self.names[bisect_right(self.edges, value)]
+
+    def classes_of(self, values: np.ndarray) -> np.ndarray:
+        """Class name (object array) of each slip estimate; vector form of :meth:`class_of` (NaN: last class)."""
+        return np.asarray(self.names, dtype=object)[class_codes(values, self.edges)]
+
+    def class_probabilities(self, mean: np.ndarray, std: np.ndarray) -> np.ndarray:
+        """P(slip in each of :attr:`names`) under N(mean, std^2) (:func:`~workbench.stats.gaussian.gaussian_class_probabilities`)."""
+        return gaussian_class_probabilities(mean, std, self.edges)
+
+    @classmethod
+    def from_classes(cls, classes: Sequence[str], class_edges: Sequence[float]) -> LabelSpec:
+        """The spec of a class list and its inner edges, as a model file stores them.
+
+        ``classes`` is :meth:`class_names`: ``len(class_edges) + 1`` names, followed by
+        ``embedded`` when the embedding class was added (a four-class study).
+
+        Raises
+        ------
+        ValueError
+            (pydantic's ``ValidationError``) when the classes do not fit the edges.
+        """
+        names, cuts = tuple(str(c) for c in classes), tuple(float(e) for e in class_edges)
+        embedding = len(names) == len(cuts) + 2 and names[-1] == "embedded"
+        return cls(edges=cuts, names=names[:-1] if embedding else names, embedding=embedding)
+
+    def manifest_fields(self) -> dict[str, list]:
+        """``classes`` and ``class_edges`` of a model file's manifest (the inverse of :meth:`from_classes`)."""
+        return {"classes": self.class_names(), "class_edges": [float(e) for e in self.edges]}
 
 
 def slip_classes(slip: np.ndarray | pd.Series, edges: tuple[float, ...] = (30.0, 60.0),

@@ -227,7 +227,7 @@ def export_model(
                 raise ArtefactError(f"{len(class_edges)} class edges need {len(class_edges) + 1} classes, got "
                                     f"{None if classes is None else list(classes)}", location="class_edges")
             try:
-                LabelSpec(edges=tuple(class_edges), names=tuple(str(c) for c in classes))
+                LabelSpec.from_classes(classes, class_edges)
             except ValidationError as exc:
                 msg = str(exc.errors(include_url=False)[0]["msg"]).removeprefix("Value error, ")
                 raise ArtefactError(msg, location="class_edges") from None

@@ -20,7 +20,6 @@ import numpy as np
 from scipy.linalg import solve_triangular
 
 from workbench.estimators.introspection import is_gp
-from workbench.stats.gaussian import gaussian_class_probabilities
 
 if TYPE_CHECKING:
     from workbench.deploy.model import DeployedModel
@@ -258,14 +257,13 @@ def compile_row_predictor(model: DeployedModel) -> Callable[[np.ndarray], tuple[
 
         return classify
 
-    edges = np.asarray(model.class_edges, float) if model.class_edges is not None else None
-    classes = list(model.classes) if model.classes is not None else None
-    gives_class, has_proba = model.gives_class, model.has_proba
+    labels = model.labels if model.gives_class else None
+    has_proba = model.has_proba
 
     def regress(x):
         value, std = fn(transform(x))
-        cls = classes[int(np.searchsorted(edges, value, side="right"))] if gives_class else None
-        proba = gaussian_class_probabilities(np.array([value]), np.array([std]), edges)[0] if has_proba else None
+        cls = labels.class_of(value) if labels is not None else None
+        proba = labels.class_probabilities(np.array([value]), np.array([std]))[0] if has_proba else None
         return cls, value, std, proba
 
     return regress

@@ -20,18 +20,19 @@ estimator's outputs into the columns a rover team reads:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from workbench.data.features import build_feature_table
+from workbench.data.labels import LabelSpec
 from workbench.data.recipe import FeatureRecipe
 from workbench.data.validation import closest_names, describe_columns
 from workbench.deploy.schema import ModelSchema
 from workbench.errors import ArtefactError, DataError
 from workbench.estimators.introspection import final_step, is_gp
-from workbench.stats.gaussian import gaussian_class_probabilities
 
 #: Columns carried from the input to the output when present (identify the sample).
 PASSTHROUGH = ("run", "t")
@@ -70,12 +71,33 @@ class DeployedModel:
         c = self.manifest.get("classes")
         return tuple(c) if c is not None else None
 
-    @property
-    def class_edges(self) -> tuple[float, ...] | None:
+    @cached_property
+    def labels(self) -> LabelSpec | None:
+        """The slip classes the model's slip estimate is cut into (:class:`~workbench.data.labels.LabelSpec`).
+
+        A DiscretisedRegressor's own edges and classes; otherwise the manifest's ``classes`` and
+        ``class_edges`` (:meth:`LabelSpec.from_classes`, so a four-class file reads as
+        ``embedding``). None without edges or classes, and for a classifier whose classes are not cut by the
+        edges (it predicts its own ``classes_``; the edges are then provenance only).
+
+        Raises
+        ------
+        ArtefactError
+            A regressor whose manifest classes do not fit its edges (it could not give a class).
+        """
         if self.kind == "discretised":  # the wrapper's own edges decide its classes
-            return tuple(float(v) for v in final_step(self.estimator).edges_)
-        e = self.manifest.get("class_edges")
-        return tuple(float(v) for v in e) if e is not None else None
+            step = final_step(self.estimator)
+            return LabelSpec(edges=tuple(float(v) for v in step.edges_), names=tuple(str(c) for c in step.classes_))
+        edges, classes = self.manifest.get("class_edges"), self.manifest.get("classes")
+        if edges is None or classes is None:
+            return None
+        try:
+            return LabelSpec.from_classes(classes, edges)
+        except ValueError:
+            if self.kind == "classifier":
+                return None
+            raise ArtefactError(f"the manifest's classes {classes!r} do not fit its class edges {edges!r}",
+                                source=self.source) from None
 
     @property
     def task(self) -> str:
@@ -110,7 +132,7 @@ class DeployedModel:
 
     @property
     def gives_class(self) -> bool:
-        return self.kind in ("classifier", "discretised") or (self.class_edges is not None and self.classes is not None)
+        return self.kind in ("classifier", "discretised") or self.labels is not None
 
     @property
     def has_proba(self) -> bool:
@@ -123,7 +145,7 @@ class DeployedModel:
         """Class order of the ``p_<class>`` columns (the model's ``classes_`` for a classifier)."""
         if self.kind == "classifier":
             return tuple(str(c) for c in final_step(self.estimator).classes_)
-        return tuple(self.classes or ())
+        return tuple(self.labels.names) if self.labels is not None else ()
 
     @property
     def schema(self) -> ModelSchema:
@@ -164,10 +186,9 @@ class DeployedModel:
         if self.kind == "discretised":
             out["class"] = np.asarray(est.predict(X)).astype(str).astype(object)
         elif self.gives_class:
-            codes = np.digitize(out["value"], np.asarray(self.class_edges, float), right=False)
-            out["class"] = np.asarray(self.classes, dtype=object)[codes]
+            out["class"] = self.labels.classes_of(out["value"])
         if self.has_std and self.gives_class:
-            out["proba"] = gaussian_class_probabilities(out["value"], out["std"], self.class_edges)
+            out["proba"] = self.labels.class_probabilities(out["value"], out["std"])
         return out
 
     def _frame(self, outputs: dict[str, np.ndarray], index: pd.Index) -> pd.DataFrame:

@@ -43,8 +43,7 @@ def compile_window_predictor(model):
     from workbench.estimators.rocket import ChannelScaler, RocketTransform
 
     est = model.estimator
-    classes = list(model.classes) if model.classes is not None else None
-    edges = np.asarray(model.class_edges, float) if model.class_edges is not None else None
+    labels = model.labels
 
     def generic(window: np.ndarray):
         out = model.predict_array(window.reshape(1, -1))
@@ -81,7 +80,7 @@ def compile_window_predictor(model):
         buf[0] /= s
         z = (np.asarray(transform(buf), np.float64)[0] - mu) / sd
         value = float(np.ravel(coef @ z + intercept)[0])
-        cls = classes[int(np.searchsorted(edges, value, side="right"))] if classes and edges is not None else None
+        cls = labels.class_of(value) if labels is not None else None
         return cls, value
 
     return regress
