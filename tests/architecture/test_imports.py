@@ -36,7 +36,7 @@ LAYERS: dict[str, int] = {
     # open / run / reopen a study; render; export, predict, stream
     "study": 8, "study_init": 8, "report": 8, "deploy": 8,
     # the command line
-    "cli": 9, "__main__": 9,
+    "cli": 9, "__main__": 9, "commands": 9,
 }
 
 
