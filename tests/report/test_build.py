@@ -13,7 +13,7 @@ import pytest
 from tests.conftest import make_toy_dataset
 from tests.engine.toy_stages import REGISTRY
 from workbench.errors import UserError
-from workbench.report import build
+from workbench.report import batch, build
 from workbench.report import html as page
 from workbench.report.model import ReportContext, Section, Table, Text
 from workbench.report.sections import header
@@ -251,7 +251,7 @@ def test_run_all_runs_renders_and_indexes(tmp_path, monkeypatch, capsys):
         p = tmp_path / f"{name}.yaml"
         p.write_text(json.dumps({"name": name, **STUDY, "stages": {"first": {}, "second": {}}}))
         paths.append(p)
-    index = build.run_all(paths, tmp_path / "reports", tmp_path / "wb", registry=REGISTRY, sections=SECTIONS)
+    index = batch.run_all(paths, tmp_path / "reports", tmp_path / "wb", registry=REGISTRY, sections=SECTIONS)
     assert index == tmp_path / "reports" / "index.html"
     assert (tmp_path / "reports" / "one" / "index.html").exists() and (tmp_path / "reports" / "two" / "index.html").exists()
     out = capsys.readouterr().out
@@ -259,13 +259,13 @@ def test_run_all_runs_renders_and_indexes(tmp_path, monkeypatch, capsys):
     text = index.read_text()
     assert 'href="one/index.html"' in text and 'href="two/index.html"' in text and "value is" in text
     # second time round everything is cached; quiet prints nothing
-    build.run_all(paths, tmp_path / "reports", tmp_path / "wb", registry=REGISTRY, sections=SECTIONS, quiet=True)
+    batch.run_all(paths, tmp_path / "reports", tmp_path / "wb", registry=REGISTRY, sections=SECTIONS, quiet=True)
     assert capsys.readouterr().out == ""
     latest = json.loads((tmp_path / "wb" / "runs" / "one" / "latest.json").read_text())
     assert all(s["cache_hit"] for s in latest["stages"])
     paths[1].write_text(json.dumps({"name": "one", **STUDY, "stages": {"first": {}}}))
     with pytest.raises(UserError, match="study name 'one' is used by both"):
-        build.run_all(paths, tmp_path / "reports", tmp_path / "wb", registry=REGISTRY, quiet=True)
+        batch.run_all(paths, tmp_path / "reports", tmp_path / "wb", registry=REGISTRY, quiet=True)
 
 
 def test_run_all_renders_from_the_finished_run_without_reading_the_store_again(tmp_path, monkeypatch):
@@ -275,12 +275,12 @@ def test_run_all_renders_from_the_finished_run_without_reading_the_store_again(t
     monkeypatch.setattr(study, "load_dataset", lambda config, store=None: ds)
     p = tmp_path / "one.yaml"
     p.write_text(json.dumps({"name": "one", **STUDY, "stages": {"first": {}, "second": {}}}))
-    build.run_all([p], tmp_path / "reports", tmp_path / "wb", registry=REGISTRY, sections=SECTIONS, quiet=True)
+    batch.run_all([p], tmp_path / "reports", tmp_path / "wb", registry=REGISTRY, sections=SECTIONS, quiet=True)
     # warm: every stage a cache hit; the report and the callback get the run itself (no reopen)
     with monkeypatch.context() as m:
         m.setattr(study.Study, "reopen", lambda self: pytest.fail("run_all reopened the study"))
         seen = []
-        build.run_all([p], tmp_path / "reports", tmp_path / "wb", registry=REGISTRY, sections=SECTIONS, quiet=True,
+        batch.run_all([p], tmp_path / "reports", tmp_path / "wb", registry=REGISTRY, sections=SECTIONS, quiet=True,
                       after_report=lambda config, run: seen.append((config.name, run)))
     ((name, run),) = seen
     assert name == "one" and set(run.results) == {"first", "second"}

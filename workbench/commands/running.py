@@ -57,7 +57,7 @@ def _render_reports(studies: list[Path], args) -> int:
 
 
 def cmd_run_all(args) -> int:
-    from workbench.report.build import StudiesFailed, run_all
+    from workbench.report.batch import StudiesFailed, run_all
     from workbench.study import load_study
 
     studies = list(args.studies) or sorted(Path(args.pipelines).glob("*.yaml"))

@@ -9,59 +9,44 @@ report never pairs results with data or folds they were not computed on.
 Each stage's section comes from ``workbench/report/sections/<stage>.py``; stages the run did
 not include have no section. A section that is missing or fails shows a visible error block in
 its place (the rest of the report still renders) unless ``strict=True``.
+
+This module renders one study page; the index page is :mod:`workbench.report.index_page`, and
+running and rendering several studies (``run-all``) :mod:`workbench.report.batch`.
 """
 
 from __future__ import annotations
 
 import json
 import logging
-import os
-import sys
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from workbench.errors import DataError, UserError
+from workbench.engine.runner import default_workdir
 from workbench.report import html as page
 from workbench.report.adapt import adapt_sections
-from workbench.report.background import BackgroundRenderer
+from workbench.report.files import study_folder  # noqa: F401 - re-exported
 from workbench.report.fitted_model import fitted_model_section
+from workbench.report.index_page import SUMMARY_FILE, IndexEntry, index_entries, render_index  # noqa: F401
 from workbench.report.model import ReportContext, Section, Text
 from workbench.report.sections import find_section
 from workbench.report.sections import header as header_section
 from workbench.report.summary import (
-    INDEX_COLUMNS,
     build_summary,
     index_columns,
     index_verdict,
     summary_section,
 )
-from workbench.study import ReopenedStudy, Study, load_study, run_study
+from workbench.study import ReopenedStudy, Study
 
 log = logging.getLogger(__name__)
-
-SUMMARY_FILE = "summary.json"
-"""Written beside each study page: what the index shows for it (so the index can be rebuilt)."""
 
 DECISION_STAGES = ("decision", "recommendation")
 """Stages whose section summary is the study's verdict when they set one."""
 
 SectionFn = Callable[[Any, ReportContext], Section]
-
-
-@dataclass(frozen=True)
-class IndexEntry:
-    """One study in ``reports/index.html``."""
-
-    study: str
-    path: Path
-    verdict: str
-    simulated: bool = False
-    finished: str = ""
-    columns: tuple[str, ...] = ()
-    """The answer's comparison columns (:data:`INDEX_COLUMNS`), formatted."""
 
 
 @dataclass(frozen=True)
@@ -72,34 +57,6 @@ class StudyReport:
     sections: tuple[Section, ...]
     entry: IndexEntry
     size_bytes: int
-
-
-# --------------------------------------------------------------------------- paths
-
-
-def study_folder(out_root: str | Path, study: str) -> Path:
-    """``out_root/<study>``, refused unless it is a direct child of ``out_root``.
-
-    Config validation already restricts study names; this is the second line of defence (a
-    manifest or a programmatic config could carry anything), and it also refuses a study folder
-    that is a symbolic link leading out of ``out_root``.
-    """
-    root = Path(out_root).resolve()
-    name = str(study)
-    bad = (
-        name in ("", ".", "..")
-        or "/" in name
-        or "\\" in name
-        or "\x00" in name
-        or (os.altsep is not None and os.altsep in name)
-    )
-    folder = (root / name).resolve() if not bad else root
-    if bad or folder.parent != root:
-        raise UserError(
-            f"study name {name!r} does not name a folder inside the reports folder {root}; "
-            "use letters, digits, '_', '-' or '.'"
-        )
-    return folder
 
 
 def _study_file(config: Any) -> str:
@@ -220,8 +177,6 @@ def build_study_report(
     not read and no fold is remade. ``run`` hands in a run already read back (``run-all`` passes
     the one it just finished, :meth:`workbench.study.ReopenedStudy.from_outcome`).
     """
-    from workbench.engine.runner import default_workdir
-
     out_root = Path(out_root)
     folder = study_folder(out_root, config.name)  # before any work: refuse a bad name early
     workdir = Path(workdir) if workdir is not None else default_workdir()
@@ -323,123 +278,3 @@ def render_study_report(
                               update_index=update_index).path
 
 
-# --------------------------------------------------------------------------- index
-
-
-def index_entries(out_root: str | Path) -> list[IndexEntry]:
-    """The entries of every study folder under ``out_root`` that has a readable ``summary.json``."""
-    root = Path(out_root)
-    entries = []
-    for summary in sorted(root.glob(f"*/{SUMMARY_FILE}")):
-        try:
-            data = json.loads(summary.read_text())
-            entries.append(
-                IndexEntry(str(data["study"]), summary.parent / "index.html", str(data.get("verdict", "")),
-                           bool(data.get("simulated")), str(data.get("finished", "")), index_columns(data))
-            )
-        except (OSError, ValueError, KeyError, TypeError):
-            log.warning("ignoring unreadable %s", summary)
-    return entries
-
-
-def render_index(entries: Iterable[IndexEntry], out_root: str | Path) -> Path:
-    """Write ``out_root/index.html`` linking every study report with its one-line verdict."""
-    root = Path(out_root)
-    root.mkdir(parents=True, exist_ok=True)
-    rows = []
-    for e in sorted(entries, key=lambda e: e.study):
-        href = Path(os.path.relpath(Path(e.path).resolve(), root.resolve())).as_posix()
-        rows.append(page.IndexRow(e.study, href, e.verdict, e.simulated, e.finished, e.columns))
-    text = page.render_index_page(rows, footer=[f"Generated {time.strftime('%Y-%m-%dT%H:%M:%S%z')}"],
-                                  columns=INDEX_COLUMNS)
-    path = root / "index.html"
-    page.write_atomic(path, text)
-    return path
-
-
-# --------------------------------------------------------------------------- run everything
-
-
-def run_all(
-    study_paths: Sequence[str | Path],
-    out_root: str | Path = Path("reports"),
-    workdir: str | Path | None = None,
-    progress: Any = None,
-    quiet: bool = False,
-    *,
-    registry: Mapping[str, Any] | None = None,
-    sections: Mapping[str, SectionFn] | None = None,
-    after_report: Callable[[Any, ReopenedStudy], None] | None = None,
-    background: bool | None = None,
-) -> Path:
-    """Run every study (cached stages reused), render its report, then the index; return the index path.
-
-    Each study's report is rendered from the run just finished (its results are not read back
-    from the store again); ``after_report(config, run)`` is then called with that run (the CLI
-    writes the study's model file from it). Each page is rendered in a forked child while the next
-    study runs (:mod:`workbench.report.background`; ``background=False``, or the environment
-    variable ``WORKBENCH_RENDER_IN_CHILD=0``, renders in this process).
-
-    A study whose *data* cannot be used (e.g. the real-data folder is absent on this machine)
-    does not stop the others: its error is printed, the remaining studies run, the index lists
-    the ones that succeeded, and a :class:`UserError` naming the failed studies is raised at the
-    end. A malformed study file stops everything at once (it is a mistake in the repository).
-    """
-
-    out_root = Path(out_root)
-    entries: list[IndexEntry] = []
-    seen: dict[str, str] = {}
-    failed: list[tuple[str, str]] = []
-    renderer = BackgroundRenderer(background)
-    for study_path in study_paths:
-        config = load_study(study_path, registry)
-        if config.name in seen:
-            raise UserError(
-                f"study name '{config.name}' is used by both {seen[config.name]} and {study_path}; "
-                "each study needs its own name (it names the report folder)"
-            )
-        seen[config.name] = str(study_path)
-        study_folder(out_root, config.name)
-        try:
-            outcome = run_study(config, registry=registry, workdir=workdir, progress=progress)
-        except DataError as exc:
-            failed.append((config.name, str(exc)))
-            print(f"error: {exc} (study '{config.name}' skipped)", file=sys.stderr)
-            continue
-        run = ReopenedStudy.from_outcome(config, outcome, workdir)
-        hits = sum(r.cache_hit for r in outcome.records)
-        line = f"{config.name}: {len(outcome.records)} stages ({hits} cached) in {outcome.manifest['total_seconds']:.1f} s"
-
-        def render(config=config, run=run) -> tuple[IndexEntry, Path]:
-            report = build_study_report(config, out_root, workdir, sections=sections, update_index=False, run=run)
-            return report.entry, report.path
-
-        def rendered(value: tuple[IndexEntry, Path], line=line) -> None:
-            entries.append(value[0])
-            if not quiet:
-                print(f"{line} -> {value[1]}")
-
-        # the page is rendered in a child while the next study is read back (two cores)
-        renderer.submit(render, rendered)
-        if after_report is not None:
-            after_report(config, run)
-    renderer.wait()
-    index = render_index(entries, out_root)
-    if not quiet:
-        print(f"index written: {index}")
-    if failed:
-        names = ", ".join(name for name, _ in failed)
-        raise StudiesFailed(
-            f"{len(failed)} of {len(seen)} studies could not run ({names}); their errors are printed above. "
-            f"The other reports and {index} were written",
-            failed=tuple(name for name, _ in failed),
-        )
-    return index
-
-
-class StudiesFailed(UserError):
-    """Some studies of a ``run_all`` could not run; the others were rendered."""
-
-    def __init__(self, message: str, *, failed: tuple[str, ...]):
-        super().__init__(message)
-        self.failed = failed

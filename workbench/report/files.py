@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import hashlib
+import os
 from pathlib import Path
 
 from workbench.engine.atomic import write_atomic as engine_write_atomic
+from workbench.errors import UserError
 
 PLOTLY_JS_NAME = "plotly.min.js"
 
@@ -50,3 +52,28 @@ def write_atomic(path: Path, data: str | bytes) -> None:
     (two processes, or two threads of one) never write into the same temporary file.
     """
     engine_write_atomic(path, data)  # also: no temp file left, and the path named, on a full disk
+
+
+def study_folder(out_root: str | Path, study: str) -> Path:
+    """``out_root/<study>``, refused unless it is a direct child of ``out_root``.
+
+    Config validation already restricts study names; this is the second line of defence (a
+    manifest or a programmatic config could carry anything), and it also refuses a study folder
+    that is a symbolic link leading out of ``out_root``.
+    """
+    root = Path(out_root).resolve()
+    name = str(study)
+    bad = (
+        name in ("", ".", "..")
+        or "/" in name
+        or "\\" in name
+        or "\x00" in name
+        or (os.altsep is not None and os.altsep in name)
+    )
+    folder = (root / name).resolve() if not bad else root
+    if bad or folder.parent != root:
+        raise UserError(
+            f"study name {name!r} does not name a folder inside the reports folder {root}; "
+            "use letters, digits, '_', '-' or '.'"
+        )
+    return folder
