@@ -14,6 +14,9 @@ same folds. On those paired scores the stage runs
 - optionally Alpaydin's 5x2cv F-test [Alp1999]_, which needs its own five repetitions of
   2-fold CV over the pool rows (10 extra fits per model, hence off by default).
 
+The tests are :mod:`workbench.stages._test_battery`; collecting the candidates' scores on the
+shared folds is :mod:`workbench.stages._candidate_scores`.
+
 The untouched test set is **not** read here: McNemar's test and every per-model test figure come
 after the decision (:mod:`workbench.stages._post_decision`), so the choice cannot depend on them.
 
@@ -32,19 +35,16 @@ References
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
 from pydantic import Field, field_validator, model_validator
-from sklearn.model_selection import RepeatedKFold, RepeatedStratifiedKFold, StratifiedGroupKFold
 
-from workbench.data.splits import Fold, Splits
 from workbench.engine.contracts import ScoredSpecs
 from workbench.engine.stage import StageParams, stage
-from workbench.errors import ConfigError, DataError
+from workbench.errors import ConfigError
 from workbench.evaluation import (
     CVRequest,
     FitStore,
@@ -55,19 +55,15 @@ from workbench.evaluation import (
     model_label,
 )
 from workbench.evaluation.models import coerce_models, model_identity
+from workbench.stages._candidate_scores import check_same_folds, reuse_wrapper_scores, upstream_scores
+from workbench.stages._test_battery import MetricComparison, compare_metric, five_by_two_splits
 from workbench.stages.context import StageContext
 from workbench.stages.wrapper_selection import WrapperResult
 from workbench.stats import (
     HIGHER_IS_BETTER,
-    WinTieLoss,
     all_pairs,
-    baseline_marks,
-    corrected_ttest,
     five_by_two_f_test,
-    rank_models,
-    win_tie_loss_from_pairs,
 )
-from workbench.stats.intervals import corrected_cv_interval
 
 
 class SignificanceParams(StageParams):
@@ -119,42 +115,6 @@ class SignificanceParams(StageParams):
                                  "is read once, after the decision; remove significance.mcnemar")
             data = {k: v for k, v in data.items() if k != "mcnemar"}
         return data
-
-
-@dataclass(frozen=True)
-class MetricComparison:
-    """All-pairs comparison of the candidates on one metric.
-
-    Attributes
-    ----------
-    metric, higher_is_better
-        The per-fold score compared and its direction.
-    pairs
-        :func:`~workbench.stats.all_pairs` table (corrected t-test, adjusted p, winner) with the 95 %
-        corrected interval of ``mean_diff`` (``ci_low``, ``ci_high``) beside ``p``.
-    wtl
-        Win/tie/loss matrix and counts built from ``pairs``.
-    ranking
-        :func:`~workbench.stats.rank_models` table (best first; ``mean`` with its corrected 95 %
-        interval ``ci_low``/``ci_high``; ``p_vs_best`` adjusted over the ``m - 1`` comparisons with
-        the best; ``in_best_group``; ``letters``).
-    marks
-        Weka-style marks against ``baseline``: ``"v"`` significantly better, ``"*"`` worse.
-    best
-        Label with the best mean.
-    best_group
-        Labels statistically indistinguishable from the best (best included).
-    """
-
-    metric: str
-    higher_is_better: bool
-    pairs: pd.DataFrame
-    wtl: WinTieLoss
-    ranking: pd.DataFrame
-    marks: pd.Series
-    baseline: str
-    best: str
-    best_group: tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -211,135 +171,6 @@ def holdout_seed(ctx: Any, spec: ModelSpec) -> int:
     return ctx.seed_for("holdout", model_identity(spec))
 
 
-def _upstream_scores(upstream: ScoredSpecs | None, name: str) -> tuple[dict[str, FoldScores], dict[str, ModelSpec]]:
-    """Label -> FoldScores and label -> ModelSpec of an upstream result.
-
-    Reads ``upstream.scores`` and ``upstream.specs`` (the inputs are typed
-    :class:`~workbench.engine.contracts.ScoredSpecs`, checked at validate); a label missing from
-    ``specs`` takes its FoldScores' own ``spec`` (the spec it was cross-validated with).
-    """
-    if upstream is None:
-        return {}, {}
-    scores = upstream.scores
-    if not isinstance(scores, Mapping):
-        raise ConfigError(
-            f"stage 'significance': upstream '{name}' result has no 'scores' mapping (label -> FoldScores); "
-            f"got {type(upstream).__name__}"
-        )
-    specs = upstream.specs
-    return dict(scores), {k: specs.get(k, scores[k].spec) for k in scores}
-
-
-def _check_same_folds(label: str, fs: FoldScores, splits: Splits, metric: str) -> None:
-    n = len(splits.folds)
-    values = fs.metrics.get(metric)
-    if values is not None and len(values) != n:
-        raise DataError(
-            f"stage 'significance': model '{label}' has {len(values)} per-fold scores, the shared folds number {n}; "
-            "paired tests need every model on the same folds (was it evaluated with other splits?)"
-        )
-    if fs.n_test is not None and not np.array_equal(np.asarray(fs.n_test), [len(f.test) for f in splits.folds]):
-        raise DataError(
-            f"stage 'significance': model '{label}' was scored on folds whose test sizes differ from the shared "
-            "folds; paired tests need every model on the same folds"
-        )
-
-
-def _compare(scores: dict[str, FoldScores], metric: str, params: SignificanceParams, ratio: float,
-             baseline: str) -> MetricComparison:
-    hib = HIGHER_IS_BETTER.get(metric, True)
-    per_fold = {label: fs.metrics[metric] for label, fs in scores.items()}
-    kw = dict(test_train_ratio=ratio)
-    pairs = _with_intervals(all_pairs(per_fold, corrected_ttest, params.alpha, params.correction, hib, **kw),
-                            per_fold, ratio)
-    wtl = win_tie_loss_from_pairs(pairs, list(per_fold))
-    ranking = rank_models(per_fold, corrected_ttest, params.alpha, params.correction, hib, **kw)
-    ci = {m: corrected_cv_interval(per_fold[m], ratio) for m in ranking.index}
-    ranking.insert(ranking.columns.get_loc("mean") + 1, "ci_low", [ci[m].low for m in ranking.index])
-    ranking.insert(ranking.columns.get_loc("ci_low") + 1, "ci_high", [ci[m].high for m in ranking.index])
-    marks = baseline_marks(per_fold, baseline, corrected_ttest, params.alpha, params.correction, hib, **kw)
-    best = str(ranking.index[0])
-    group = tuple(str(m) for m in ranking.index[ranking["in_best_group"].to_numpy()])
-    return MetricComparison(metric, hib, pairs, wtl, ranking, marks, baseline, best, group)
-
-
-def _with_intervals(pairs: pd.DataFrame, per_fold: Mapping[str, np.ndarray], ratio: float) -> pd.DataFrame:
-    """``ci_low``/``ci_high``: the corrected t-test's 95 % interval of ``mean(a - b)``, placed beside ``mean_diff``."""
-    lows, highs = [], []
-    for a, b in zip(pairs["model_a"], pairs["model_b"], strict=True):
-        res = corrected_ttest(per_fold[a], per_fold[b], test_train_ratio=ratio)
-        lows.append(res.ci_low)
-        highs.append(res.ci_high)
-    out = pairs.copy()
-    at = out.columns.get_loc("mean_diff") + 1
-    out.insert(at, "ci_low", lows)
-    out.insert(at + 1, "ci_high", highs)
-    return out
-
-
-def five_by_two_splits(ctx: Any) -> Splits:
-    """Five repetitions of stratified 2-fold CV over the pool rows, seeded by ``ctx.seed_for("five_by_two")``.
-
-    Alpaydin's test needs exactly 5 x 2 folds, which the study's shared folds generally are not;
-    these folds are shared by every model of this test. With a group-aware protocol whole runs
-    stay together (StratifiedGroupKFold), since row-level halves of autocorrelated runs leak.
-    """
-    ds, splits = ctx.dataset, ctx.splits
-    pool = np.asarray(splits.pool)
-    y = ds.y[pool]
-    seed = ctx.seed_for("five_by_two")
-    folds: list[Fold] = []
-    if splits.grouped and ds.groups is not None:
-        groups = ds.groups[pool]
-        if len(np.unique(groups)) < 2:
-            raise ConfigError("significance.five_by_two: grouped 2-fold CV needs at least 2 groups in the pool")
-        for r in range(5):
-            cv = StratifiedGroupKFold(n_splits=2, shuffle=True, random_state=(seed + r) % (2**32))
-            for k, (tr, te) in enumerate(cv.split(pool, y if ds.task == "classification" else None, groups)):
-                folds.append(Fold(r, k, pool[tr], pool[te]))
-    else:
-        cv = (RepeatedStratifiedKFold if ds.task == "classification" else RepeatedKFold)(
-            n_splits=2, n_repeats=5, random_state=seed % (2**32))
-        for i, (tr, te) in enumerate(cv.split(np.zeros(len(pool)), y)):
-            folds.append(Fold(i // 2, i % 2, pool[tr], pool[te]))
-    return Splits("5x2cv", tuple(folds), splits.n_rows, 2, 5, pool, grouped=splits.grouped)
-
-
-def _reuse_wrapper_scores(scores: dict[str, FoldScores], specs: dict[str, ModelSpec], partial: list[str],
-                          wrapper: Any, splits: Splits) -> list[str]:
-    """Complete partial candidates from the wrapper's scores where they are the same computation.
-
-    The wrapper scores its model on every shared fold for every feature subset; a partially
-    scored candidate (e.g. baselines' J48 on the first repetition) with the same ModelSpec (hence
-    label and per-fold seeds) and the same feature tuple is exactly that subset's FoldScores
-    (the wrapper scores through :func:`~workbench.evaluation.cross_validate`), so it is reused
-    instead of refitting the missing folds. Only subsets kept with their out-of-fold predictions
-    qualify (the all-feature subset always is).
-    """
-    if wrapper is None or not partial:
-        return []
-    wscores, wspec = wrapper.scores, wrapper.spec
-    if not isinstance(wscores, Mapping) or wspec is None:
-        return []
-    n = len(splits.folds)
-    reused = []
-    for label in partial:
-        fs = scores[label]
-        cand = wscores.get(tuple(fs.features))
-        if (cand is None or specs.get(label) != wspec or cand.spec != fs.spec or cand.oof is None
-                or tuple(cand.fold_ids) != tuple(range(n)) or cand.oof.shape != (fs.oof.shape if fs.oof is not None
-                                                                                 else None)):
-            continue
-        # Belt and braces: the folds both scored must agree exactly (same fits).
-        common = {i: k for k, i in enumerate(cand.fold_ids)}
-        same = all(np.array_equal(fs.metrics[m], cand.metrics[m][[common[i] for i in fs.fold_ids]])
-                   for m in fs.metrics if m in cand.metrics)
-        if same:
-            scores[label] = cand
-            reused.append(label)
-    return reused
-
-
 @stage("significance", version=3, params=SignificanceParams)
 def significance(ctx: StageContext, params: SignificanceParams, *, baselines: ScoredSpecs | None = None,
                  tuning: ScoredSpecs | None = None,
@@ -354,7 +185,7 @@ def significance(ctx: StageContext, params: SignificanceParams, *, baselines: Sc
     specs: dict[str, ModelSpec] = {}
     source: dict[str, str] = {}
     for name, upstream in (("baselines", baselines), ("tuning", tuning)):
-        up_scores, up_specs = _upstream_scores(upstream, name)
+        up_scores, up_specs = upstream_scores(upstream, name)
         for label, fs in up_scores.items():
             if label in scores:
                 notes.append(f"'{label}' appears in both baselines and {name}; the {source[label]} scores are used.")
@@ -382,7 +213,7 @@ def significance(ctx: StageContext, params: SignificanceParams, *, baselines: Sc
             "(add the 'baselines' or 'tuning' stage, or list models under significance.models)"
         )
     partial = [label for label, fs in scores.items() if fs.fold_ids and len(fs.fold_ids) < len(splits.folds)]
-    reused = _reuse_wrapper_scores(scores, specs, partial, wrapper_selection, splits)
+    reused = reuse_wrapper_scores(scores, specs, partial, wrapper_selection, splits)
     if reused:
         notes.append(f"Reused the wrapper_selection stage's all-feature scores of {', '.join(reused)} on every "
                      "shared fold (same model, features, folds and seeds: no refit).")
@@ -396,7 +227,7 @@ def significance(ctx: StageContext, params: SignificanceParams, *, baselines: Sc
         notes.append(f"Extended {len(partial)} model(s) scored on part of the shared folds to all "
                      f"{len(splits.folds)} folds (the folds already scored were reused).")
     for label, fs in scores.items():
-        _check_same_folds(label, fs, splits, params.metric)
+        check_same_folds(label, fs, splits, params.metric)
     missing = [label for label, fs in scores.items() if params.metric not in fs.metrics]
     if missing:
         have = sorted(set.intersection(*(set(fs.metrics) for fs in scores.values())))
@@ -417,7 +248,8 @@ def significance(ctx: StageContext, params: SignificanceParams, *, baselines: Sc
         if lacking:
             notes.append(f"Metric '{metric}' skipped: not scored for {lacking}.")
             continue
-        comparisons[metric] = _compare(scores, metric, params, ratio, baseline)
+        comparisons[metric] = compare_metric(scores, metric, alpha=params.alpha, correction=params.correction,
+                                             ratio=ratio, baseline=baseline)
     timings["tests"] = time.perf_counter() - t1
 
     five: dict[str, pd.DataFrame] = {}
