@@ -5,7 +5,7 @@ import numpy as np
 from tests.conftest import make_toy_context, make_toy_dataset
 from workbench.evaluation.cross_validation import cross_validate, fit_predict_holdout
 from workbench.evaluation.models import ModelSpec, build_model
-from workbench.stages.wrapper_selection import _Batch, fit_batch
+from workbench.stages._subset_scoring import SubsetBatch, fit_batch
 
 # toy classes are declared (low, moderate, high); sorted they would be (high, low, moderate)
 DECLARED = ("low", "moderate", "high")
@@ -39,7 +39,7 @@ def test_holdout_and_wrapper_fits_use_the_declared_order():
     assert est.majority_class_ == "low"
     assert set(np.asarray(pred).tolist()) == {"low"}
     X = ctx.dataset.frame.loc[:, list(ctx.dataset.features)].to_numpy(dtype=float)
-    batch = _Batch(ModelSpec(name="zero_r"), X, ctx.dataset.y, 3, ((0,),), ((fold.train, fold.test, 0),),
+    batch = SubsetBatch(ModelSpec(name="zero_r"), X, ctx.dataset.y, 3, ((0,),), ((fold.train, fold.test, 0),),
                    None, DECLARED)
     [[(pred, _, _)]] = fit_batch(batch)
     assert set(np.asarray(pred).tolist()) == {"low"}
