@@ -121,3 +121,64 @@ def test_calibration_key_covers_the_paper_figures_file(tmp_path):
     copy.write_text(copy.read_text().replace("0.49", "0.50", 1))
     after = stage_keys(cfg, ["calibration", "eda"], registry, "data", "splits")
     assert before["calibration"] != after["calibration"] and before["eda"] == after["eda"]
+
+
+# --------------------------------------------------------------------------- the real stages of a default study
+
+_SPLIT_HELPERS = [
+    ("workbench.stages.error_analysis", {"_error_tables.py", "_embedding_class.py"}),
+    ("workbench.stages.significance", {"_test_battery.py", "_candidate_scores.py"}),
+    ("workbench.stages.wrapper_selection", {"_subset_scoring.py", "sffs.py"}),
+]
+
+
+@pytest.mark.parametrize(("module", "helpers"), _SPLIT_HELPERS)
+def test_a_stage_closure_holds_the_helper_modules_it_is_split_into(module, helpers):
+    # a stage split into sibling modules must still rerun when one of them is edited
+    assert helpers <= {p.name for p in code_closure(module)}
+
+
+def _single_wheel_keys():
+    from pathlib import Path
+
+    from workbench.engine.runner import stage_order
+    from workbench.study import load_study
+
+    path = Path(__file__).resolve().parents[2] / "pipelines" / "single_wheel_slip.yaml"
+    cfg = load_study(path)
+    code_fingerprint.cache_clear()
+    try:
+        return stage_keys(cfg, stage_order(cfg, REGISTRY, str(path)), REGISTRY, "data", "splits")
+    finally:
+        code_fingerprint.cache_clear()
+
+
+@pytest.mark.parametrize(("edited", "rerun", "kept"), [
+    # a stage's own file: that stage and its dependants
+    ("stages/eda.py", {"eda"}, {"calibration", "baselines", "filter_selection", "wrapper_selection", "tuning",
+                               "significance", "decision", "error_analysis"}),
+    # a helper module a stage was split into: that stage (and whoever imports it) and the dependants
+    ("stages/_test_battery.py", {"significance", "decision", "error_analysis"},
+     {"calibration", "eda", "baselines", "filter_selection", "wrapper_selection", "tuning"}),
+    ("stages/_error_tables.py", {"error_analysis"},
+     {"calibration", "eda", "baselines", "filter_selection", "wrapper_selection", "tuning", "significance",
+      "decision"}),
+])
+def test_editing_a_real_stage_source_reruns_it_and_its_dependants_only(monkeypatch, edited, rerun, kept):
+    from pathlib import Path
+
+    from workbench.engine import fingerprint
+
+    target = (fingerprint._PACKAGE_ROOT / edited).resolve()
+    before = _single_wheel_keys()
+    assert rerun | kept <= set(before)
+    real = Path.read_bytes
+
+    def read_edited(self):  # the file as if a comment line were added to it (nothing on disk changes)
+        data = real(self)
+        return data + b"\n# edited\n" if self.resolve() == target else data
+
+    monkeypatch.setattr(Path, "read_bytes", read_edited)
+    after = _single_wheel_keys()
+    changed = {name for name in before if before[name] != after[name]}
+    assert rerun <= changed and not (kept & changed), changed

@@ -1,4 +1,7 @@
-"""``workbench data simulate | export``: the built-in simulated runs; a study's modelling table as a file."""
+"""``workbench data simulate | export``: the built-in simulated runs; a study's modelling table as a file.
+
+The commands import what they use inside their functions (start-up time of ``workbench --help``).
+"""
 
 from __future__ import annotations
 

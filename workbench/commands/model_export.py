@@ -1,4 +1,7 @@
-"""``workbench export``: the study's chosen model as a verified ``.wbm`` artefact or an ONNX graph."""
+"""``workbench export``: the study's chosen model as a verified ``.wbm`` artefact or an ONNX graph.
+
+The command imports what it uses inside its functions (start-up time of ``workbench --help``).
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,7 @@
-"""``workbench validate | init | list``: check a study file, write one from a table or runs, list studies and stages."""
+"""``workbench validate | init | list``: check a study file, write one from a table or runs, list studies and stages.
+
+The commands import what they use inside their functions (start-up time of ``workbench --help``).
+"""
 
 from __future__ import annotations
 

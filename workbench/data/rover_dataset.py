@@ -18,6 +18,7 @@ from workbench.data.dataset import Dataset
 from workbench.data.rover_table import ROVER_FEATURES, ROVER_TARGETS, build_rover_table
 from workbench.engine.fingerprint import hash_frame
 from workbench.errors import DataError
+from workbench.geometry.arc_path import initial_heading
 
 ZHURONG_DIR = Path(__file__).resolve().parents[2] / "data" / "zhurong"
 SOURCE = "simulated six-wheel rover (built-in simulator of paper 002's ground tests; not real data)"
@@ -32,7 +33,7 @@ def load_zhurong_tables(folder: Path = ZHURONG_DIR) -> tuple[pd.DataFrame, pd.Da
 
 
 def _redrives(table4: pd.DataFrame, seed: int, options: dict) -> list[dict]:
-    from workbench.geometry.arc_path import initial_heading
+    # lazy, here and in simulated_rover: sim.rover's imports cost ~0.5 s; only rover studies pay it
     from workbench.sim.rover import simulate_drives
 
     plans = [

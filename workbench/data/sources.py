@@ -35,10 +35,20 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from workbench.data.cleaning import drop_out_of_range_slip
 from workbench.data.dataset import Dataset
+from workbench.data.features import build_feature_table
+from workbench.data.io import load_table
+from workbench.data.labels import LabelSpec, slip_classes
+from workbench.data.rover_dataset import simulated_rover
+from workbench.data.runs import StreamSpec, load_runs
 from workbench.data.slip_range import apply_range_policy
+from workbench.data.window_features import window_feature_table
+from workbench.data.window_tensor import tensor_from_windows, trailing_tensor
+from workbench.data.windows import RunExtent, make_windows
 from workbench.engine.fingerprint import hash_frame, hash_json, library_versions
 from workbench.errors import DataError
+from workbench.sim.single_wheel import SimOptions, simulate_runs
 
 #: Bump when the way a source becomes a Dataset changes (invalidates cached datasets).
 DATA_VERSION = 2  # 2: datasets carry their raw window tensor (Dataset.windows)
@@ -118,7 +128,6 @@ def load_dataset(config, store=None) -> Dataset:
     elif config.data.source == "raw_runs":
         dataset = raw_runs_dataset(config.data, study_file=config.source_path)
     elif config.data.source == "simulated_rover":
-        from workbench.data.rover_dataset import simulated_rover
 
         dataset = simulated_rover(config.data, seed=config.seed)
     else:  # pragma: no cover - the config schema only admits the sources above
@@ -130,17 +139,12 @@ def load_dataset(config, store=None) -> Dataset:
 
 def simulated_single_wheel(data, *, seed: int) -> Dataset:
     """Simulate the testbed and build the paper-000 feature table with slip classes."""
-    from workbench.data.cleaning import drop_out_of_range_slip
-    from workbench.data.features import build_feature_table
-    from workbench.data.labels import LabelSpec
-    from workbench.sim.single_wheel import SimOptions, simulate_runs
 
     sim_seed = data.seed if data.seed is not None else seed
     options = {"soil": data.soil}
     if data.scale != 1.0:
         options["duration"] = SimOptions().duration * data.scale
     runs = simulate_runs(n_runs=data.runs, seed=sim_seed, **options)
-    from workbench.data.window_tensor import trailing_tensor
     recipe = data.features
     # The embedded class is always derived (the ``embedded`` column); it is a target class only
     # when the study's labels ask for it.
@@ -193,8 +197,6 @@ def simulated_single_wheel(data, *, seed: int) -> Dataset:
 
 def table_dataset(data, *, study_file: str | None, n_folds: int | None = None) -> Dataset:
     """A user's feature table (CSV/Parquet/ARFF), validated at entry by :func:`workbench.data.io.load_table`."""
-    from workbench.data.io import load_table
-    from workbench.data.labels import slip_classes
 
     path = resolve_path(data.path, study_file)
     keep = tuple(dict.fromkeys(c for c in (data.group or "run", "t", data.continuous_target) if c))
@@ -278,13 +280,10 @@ def raw_runs_dataset(data, *, study_file: str | None) -> Dataset:
     (``"<class>/<run id>"``), ``block`` (int, unique per run x block: the published protocol's
     split unit), ``t`` (window start, s) and ``start`` (first grid sample of the window).
     """
-    from workbench.data.runs import StreamSpec, load_runs
-    from workbench.data.window_features import window_feature_table
-    from workbench.data.window_tensor import tensor_from_windows
-    from workbench.data.windows import RunExtent, make_windows
 
     root = resolve_path(data.path, study_file)
     if _is_bag_source(data):
+        # lazy: workbench.data.bags imports rosbags (~0.15 s); only a bag source pays it
         from workbench.data.bags import BagStreamSpec, LabelTopicSpec, load_bag_runs
 
         streams = [BagStreamSpec.from_config(name, s) for name, s in data.streams.items()]

@@ -21,6 +21,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from workbench.data.validation import check_finite, to_float_column
+from workbench.deploy.artefact import load_model
+from workbench.deploy.online import OnlineSlipEstimator
+from workbench.deploy.seal import authenticity_note, resolve_key
+from workbench.deploy.window_stream import OnlineWindowEstimator, window_feature_frame, window_layout
 from workbench.errors import DataError
 
 
@@ -47,15 +52,13 @@ def _note(args, text: str) -> None:
 
 def _note_seal(args) -> None:
     """Say what the seal proved: a signature under the model key, or integrity only."""
-    from workbench.deploy.seal import authenticity_note, resolve_key
-
     _note(args, f"{args.model}: {authenticity_note(resolve_key(getattr(args, 'key_file', None)))}")
 
 
 def _read_feature_table(model, path: str, *, strict: bool) -> pd.DataFrame:
     """The input table, validated against the model's schema (errors name file, column, row and line)."""
+    # lazy, here and below: data.io loads pyarrow.parquet (~30 ms), which `workbench --help` need not pay
     from workbench.data.io import SUPPORTED_SUFFIXES, _read_any
-    from workbench.data.validation import check_finite, to_float_column
 
     source, raw = _read_any(path, SUPPORTED_SUFFIXES)
     model.check_table(raw.frame.iloc[:0], source=source, strict=strict)  # column-level checks first
@@ -68,8 +71,6 @@ def _read_feature_table(model, path: str, *, strict: bool) -> pd.DataFrame:
 
 def _raw_columns(model) -> tuple[str, ...] | None:
     """Raw columns a model reads: its recipe's, or a raw-window model's channels (None: neither)."""
-    from workbench.deploy.window_stream import window_layout
-
     layout = window_layout(model.features)
     if layout is not None and not layout[2]:
         return layout[0]
@@ -116,15 +117,11 @@ def _input_kind(model, path: str, args) -> str:
 
 def cmd_predict(args) -> int:
     """``workbench predict``: predict a feature table or a raw run with an exported model."""
-    from workbench.deploy.artefact import load_model
-
     model = load_model(args.model, key_file=getattr(args, "key_file", None))
     _note_seal(args)
     kind = _input_kind(model, str(args.input), args)
     t0 = time.perf_counter()
     if kind == "raw" and model.recipe is None:  # a raw-window model: one row per full trailing window
-        from workbench.deploy.window_stream import window_feature_frame
-
         runs = _read_raw_run(model, str(args.input))
         table, last = window_feature_frame(model, runs)
         out = model.predict_table(table, source=str(args.input))
@@ -150,9 +147,6 @@ def replay(model, runs: pd.DataFrame) -> pd.DataFrame:
     Columns: ``run``/``t`` when logged, ``index`` (sample within its run), the outputs of the
     model's schema, and ``latency_us`` (update + prediction of that sample).
     """
-    from workbench.deploy.online import OnlineSlipEstimator
-    from workbench.deploy.window_stream import OnlineWindowEstimator
-
     est = OnlineSlipEstimator(model) if model.recipe is not None else OnlineWindowEstimator(model)
     cols = list(est.columns)
     values = runs[cols].to_numpy(dtype=float)
@@ -189,8 +183,6 @@ def replay(model, runs: pd.DataFrame) -> pd.DataFrame:
 
 def cmd_stream(args) -> int:
     """``workbench stream``: replay a raw run through the online estimator."""
-    from workbench.deploy.artefact import load_model
-
     model = load_model(args.model, key_file=getattr(args, "key_file", None))
     _note_seal(args)
     runs = _read_raw_run(model, str(args.input))

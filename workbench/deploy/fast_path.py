@@ -86,6 +86,7 @@ def _tree_parts(est: Any) -> tuple[str, list[_Tree]] | None:
         ExtraTreeRegressor,
     )
 
+    # lazy: onedal_forest imports sklearnex (~0.15 s), which `workbench --help` (it loads deploy) need not pay
     from workbench.estimators.onedal_forest import OneDALRandomForestClassifier, OneDALRandomForestRegressor
 
     def classifier_tree(t):

@@ -30,6 +30,7 @@ import numpy as np
 
 from workbench.deploy.online import Estimate
 from workbench.errors import ArtefactError, DataError
+from workbench.estimators.ridge_loo import RidgeLOOClassifier
 
 
 def compile_window_predictor(model):
@@ -39,7 +40,6 @@ def compile_window_predictor(model):
     from sklearn.preprocessing import StandardScaler
 
     # lazy: start-up time (workbench.estimators.rocket imports aeon, ~1 s)
-    from workbench.estimators.ridge_loo import RidgeLOOClassifier
     from workbench.estimators.rocket import ChannelScaler, RocketTransform
 
     est = model.estimator

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.data.splits import Splits
+from workbench.engine.executor import SerialExecutor
 from workbench.errors import ConfigError
 from workbench.evaluation.fit_store import FitStore, StoredFit
 from workbench.evaluation.fold_fit import (
@@ -142,8 +143,6 @@ def cross_validate_many(
     seeds), in the order of ``requests``. Jobs are submitted costliest model first (by zoo name)
     so the long fits do not end up alone at the tail.
     """
-    from workbench.engine.executor import SerialExecutor
-
     matrices: dict = {}
     targets: dict = {}
     plans = [_plan(r.spec, dataset, splits, seed, r.features, r.folds, matrices, targets, fits) for r in requests]
@@ -212,8 +211,6 @@ def cross_validate(
     --------
     cross_validate_many : several models in one executor map.
     """
-    from workbench.engine.executor import SerialExecutor
-
     plan = _plan(spec, dataset, splits, seed, features, folds, {}, {}, fits)
     executor = executor or SerialExecutor()
     outputs = _run_stored(plan.jobs, executor, fits, on_done)

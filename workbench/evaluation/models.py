@@ -54,7 +54,12 @@ from sklearn.tree import DecisionTreeClassifier, DecisionTreeRegressor
 from workbench.config_errors import did_you_mean, known_name
 from workbench.engine.fingerprint import hash_json
 from workbench.errors import ConfigError
+from workbench.estimators.batched_mlp import BatchedMLPClassifier
+from workbench.estimators.bp import BPRegressor, GABPRegressor
+from workbench.estimators.one_r import OneRClassifier
 from workbench.estimators.onedal_forest import OneDALRandomForestClassifier, OneDALRandomForestRegressor
+from workbench.estimators.pairwise_svm import PairwiseLinearSVC
+from workbench.estimators.zero_r import ZeroRClassifier
 
 
 def _scaled(est: BaseEstimator, scaler: BaseEstimator | None = None) -> Pipeline:
@@ -62,26 +67,18 @@ def _scaled(est: BaseEstimator, scaler: BaseEstimator | None = None) -> Pipeline
 
 
 def _zero_r(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
-    from workbench.estimators import ZeroRClassifier
-
     return ZeroRClassifier()
 
 
 def _one_r(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
-    from workbench.estimators import OneRClassifier
-
     return OneRClassifier()
 
 
 def _pairwise_linear_svc(seed: int) -> BaseEstimator:
-    from workbench.estimators.pairwise_svm import PairwiseLinearSVC
-
     return PairwiseLinearSVC(C=1.0, random_state=seed)
 
 
 def _batched_mlp() -> type:
-    from workbench.estimators.batched_mlp import BatchedMLPClassifier
-
     return BatchedMLPClassifier
 
 
@@ -101,6 +98,7 @@ def _krr(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
 
 def _rocket(kind: str, task: str, n_kernels: int) -> Callable[[int, int, int], BaseEstimator]:
     def factory(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
+        # lazy: workbench.estimators.rocket imports aeon (~1 s); only a Rocket model pays it
         from workbench.estimators.rocket import rocket_pipeline
 
         return rocket_pipeline(kind, task=task, n_kernels=n_kernels, random_state=seed)
@@ -109,8 +107,6 @@ def _rocket(kind: str, task: str, n_kernels: int) -> Callable[[int, int, int], B
 
 
 def _bp(genetic: bool, seed: int) -> BaseEstimator:
-    from workbench.estimators.bp import BPRegressor, GABPRegressor
-
     return GABPRegressor(random_state=seed) if genetic else BPRegressor(random_state=seed)
 
 
@@ -355,7 +351,7 @@ def build_model(spec: ModelSpec | str, *, n_features: int, n_classes: int = 0, s
     factory, _ = ZOO[spec.name]
     est = factory(n_features, n_classes, seed)
     if model_input(spec) != "features":
-        from workbench.estimators.rocket import configure_window
+        from workbench.estimators.rocket import configure_window  # lazy: aeon (~1 s), raw-window models only
 
         if window is None:
             raise ConfigError(f"model {spec.name!r} reads raw windows, and this data has none (raw windows come with "
