@@ -4,17 +4,17 @@ Every candidate's per-fold scores come from the *shared* folds: the FoldScores o
 and ``tuning`` are reused as they are (no refit), extra ``models`` are cross-validated on the
 same folds. On those paired scores the stage runs
 
-- the corrected resampled t-test [NB2003]_ on every pair (``n_test/n_train`` from the shared
+- the corrected resampled t-test (Nadeau & Bengio 2003) on every pair (``n_test/n_train`` from the shared
   folds), Holm-corrected as one family, tabulated as a win/tie/loss matrix (Weka Experimenter's
   ``v``/``*`` marks against a baseline are kept too) and a ranking with the group of models
   statistically indistinguishable from the best (:func:`~workbench.stats.rank_models`);
 - beside every p the effect size: the mean difference with its 95 % corrected interval (pairs)
   and each model's mean with its corrected repeated-CV interval (ranking,
   :func:`~workbench.stats.intervals.corrected_cv_interval`);
-- optionally Alpaydin's 5x2cv F-test [Alp1999]_, which needs its own five repetitions of
+- optionally Alpaydin's 5x2cv F-test (1999), which needs its own five repetitions of
   2-fold CV over the pool rows (10 extra fits per model, hence off by default).
 
-The tests are :mod:`workbench.stages._test_battery`; collecting the candidates' scores on the
+The tests, with their references, are :mod:`workbench.stages._test_battery`; collecting the candidates' scores on the
 shared folds is :mod:`workbench.stages._candidate_scores`.
 
 The untouched test set is **not** read here: McNemar's test and every per-model test figure come
@@ -23,13 +23,6 @@ after the decision (:mod:`workbench.stages._post_decision`), so the choice canno
 A regressor in ``models`` is discretised onto the classes by
 :func:`~workbench.evaluation.cross_validate`, so classifier-vs-regressor pairs go through the
 same tests.
-
-References
-----------
-.. [NB2003] C. Nadeau and Y. Bengio, "Inference for the generalization error", Machine
-   Learning 52(3):239-281, 2003.
-.. [Alp1999] E. Alpaydin, "Combined 5 x 2 cv F test for comparing supervised classification
-   learning algorithms", Neural Computation 11(8):1885-1892, 1999.
 """
 
 from __future__ import annotations
