@@ -226,3 +226,16 @@ def test_a_four_class_model_file_reads_as_a_label_spec_with_embedding(tmp_path):
     # a regressor whose classes the edges cannot cut is refused at export
     with pytest.raises(ArtefactError, match="need 3 classes"):
         export(tmp_path, "tree_reg", classes=[*CLASSES, "embedded"])
+
+
+@pytest.mark.parametrize("edges", [[60.0, 30.0], [30.0]])
+def test_a_resealed_regressor_manifest_whose_classes_are_no_label_spec_is_refused(tmp_path, edges):
+    # hand-edited edges (decreasing, or one too few) re-sealed around the payload: the regressor could
+    # not give a class by the one LabelSpec, so nothing is used
+    path = export(tmp_path, "tree_reg")
+    with zipfile.ZipFile(path) as zf:
+        manifest, payload = json.loads(zf.read(MANIFEST)), zf.read(PAYLOAD)
+    manifest["class_edges"] = edges
+    path.write_bytes(_seal(json.dumps(manifest).encode(), payload))
+    with pytest.raises(ArtefactError, match="classes/class_edges"):
+        load_model(path)

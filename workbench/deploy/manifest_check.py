@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from workbench.data.labels import LabelSpec
 from workbench.errors import ArtefactError
 
 
@@ -61,6 +62,13 @@ def check_agrees(manifest: dict[str, Any], estimator: Any, source: str, *, kind:
         if not set(found) <= {str(c) for c in classes}:
             refuse("classes", sorted(str(c) for c in classes), found)
     if manifest.get("task") == "classification" and kind in ("regressor", "gpr"):
+        # the regressor's class comes from its slip estimate cut by the label spec of classes and edges
         edges = manifest.get("class_edges")
-        if not isinstance(classes, list) or not isinstance(edges, list) or len(classes) != len(edges) + 1:
-            refuse("classes/class_edges", (classes, edges), "one more class than edges for a regressor")
+        fits = isinstance(classes, list) and isinstance(edges, list) and len(classes) == len(edges) + 1
+        try:
+            fits = fits and not LabelSpec.from_classes(classes, edges).embedding
+        except ValueError:
+            fits = False
+        if not fits:
+            refuse("classes/class_edges", (classes, edges),
+                   "a label spec for a regressor (one more class than strictly increasing edges)")
