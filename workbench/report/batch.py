@@ -7,11 +7,14 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from workbench.engine import stamps
 from workbench.errors import DataError, UserError
+from workbench.report import html as page
 from workbench.report.background import BackgroundRenderer
 from workbench.report.build import SectionFn, build_study_report
 from workbench.report.files import study_folder
-from workbench.report.index_page import IndexEntry, render_index
+from workbench.report.index_page import SUMMARY_FILE, IndexEntry, read_index_entry, render_index
+from workbench.report.page_stamp import page_stamp
 from workbench.study import ReopenedStudy, load_study, run_study
 
 
@@ -65,17 +68,24 @@ def run_all(
         hits = sum(r.cache_hit for r in outcome.records)
         line = f"{config.name}: {len(outcome.records)} stages ({hits} cached) in {outcome.manifest['total_seconds']:.1f} s"
 
-        def render(config=config, run=run) -> tuple[IndexEntry, Path]:
-            report = build_study_report(config, out_root, workdir, sections=sections, update_index=False, run=run)
-            return report.entry, report.path
-
         def rendered(value: tuple[IndexEntry, Path], line=line) -> None:
             entries.append(value[0])
             if not quiet:
                 print(f"{line} -> {value[1]}")
 
-        # the page is rendered in a child while the next study is read back (two cores)
-        renderer.submit(render, rendered)
+        kept = _kept_page(config, run, out_root, sections)
+        if kept is not None:  # same results, settings and code: the page on disk is the one it would render
+            rendered(kept, line=line + " (report up to date)")
+        else:
+            def render(config=config, run=run) -> tuple[IndexEntry, Path]:
+                report = build_study_report(config, out_root, workdir, sections=sections, update_index=False,
+                                            run=run)
+                stamps.record(report.path, page_stamp(config, run.manifest, out_root, run.workdir),
+                              also=[report.path.parent / SUMMARY_FILE])
+                return report.entry, report.path
+
+            # the page is rendered in a child while the next study is read back (two cores)
+            renderer.submit(render, rendered)
         if after_report is not None:
             after_report(config, run)
     renderer.wait()
@@ -90,6 +100,22 @@ def run_all(
             failed=tuple(name for name, _ in failed),
         )
     return index
+
+
+def _kept_page(config: Any, run: ReopenedStudy, out_root: Path,
+               sections: Mapping[str, SectionFn] | None) -> tuple[IndexEntry, Path] | None:
+    """The study's index entry and page when the page on disk is up to date (:mod:`~workbench.report.page_stamp`)."""
+    if sections is not None:  # overridden sections (tests): always render
+        return None
+    folder = out_root / config.name
+    path, summary = folder / "index.html", folder / SUMMARY_FILE
+    if not stamps.is_current(path, page_stamp(config, run.manifest, out_root, run.workdir), also=[summary]):
+        return None
+    entry = read_index_entry(summary)
+    if entry is None:
+        return None
+    page.write_plotly_js(out_root)  # the shared library, should it have been removed
+    return entry, path
 
 
 class StudiesFailed(UserError):

@@ -29,7 +29,13 @@ from workbench.report import html as page
 from workbench.report.adapt import adapt_sections
 from workbench.report.files import study_folder  # noqa: F401 - re-exported
 from workbench.report.fitted_model import fitted_model_section
-from workbench.report.index_page import SUMMARY_FILE, IndexEntry, index_entries, render_index  # noqa: F401
+from workbench.report.index_page import (  # noqa: F401 - re-exported
+    SUMMARY_FILE,
+    IndexEntry,
+    index_entries,
+    read_index_entry,
+    render_index,
+)
 from workbench.report.model import ReportContext, Section, Text
 from workbench.report.sections import find_section
 from workbench.report.sections import header as header_section

@@ -35,18 +35,24 @@ class IndexEntry:
 
 def index_entries(out_root: str | Path) -> list[IndexEntry]:
     """The entries of every study folder under ``out_root`` that has a readable ``summary.json``."""
-    root = Path(out_root)
     entries = []
-    for summary in sorted(root.glob(f"*/{SUMMARY_FILE}")):
-        try:
-            data = json.loads(summary.read_text())
-            entries.append(
-                IndexEntry(str(data["study"]), summary.parent / "index.html", str(data.get("verdict", "")),
-                           bool(data.get("simulated")), str(data.get("finished", "")), index_columns(data))
-            )
-        except (OSError, ValueError, KeyError, TypeError):
+    for summary in sorted(Path(out_root).glob(f"*/{SUMMARY_FILE}")):
+        entry = read_index_entry(summary)
+        if entry is None:
             log.warning("ignoring unreadable %s", summary)
+        else:
+            entries.append(entry)
     return entries
+
+
+def read_index_entry(summary: Path) -> IndexEntry | None:
+    """The index entry a study folder's ``summary.json`` holds, or None when it cannot be read."""
+    try:
+        data = json.loads(summary.read_text())
+        return IndexEntry(str(data["study"]), summary.parent / "index.html", str(data.get("verdict", "")),
+                          bool(data.get("simulated")), str(data.get("finished", "")), index_columns(data))
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 def render_index(entries: Iterable[IndexEntry], out_root: str | Path) -> Path:
