@@ -22,7 +22,7 @@ TRACKED_LIBRARIES = ("workbench", "numpy", "scipy", "pandas", "scikit-learn", "s
 
 
 #: Parts of the package that cannot change a computed result (rendering, CLI, deployment).
-_PRESENTATION = ("report", "deploy", "cli.py", "__main__.py")
+_PRESENTATION = ("report", "deploy", "cli.py", "commands", "__main__.py")
 
 
 @lru_cache(maxsize=1)
