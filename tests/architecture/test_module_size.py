@@ -15,7 +15,6 @@ MAX_LINES = 400
 #: Modules over the limit that another engineer is splitting in the same session, with the
 #: length they may not exceed meanwhile. Delete an entry once its module is split.
 BEING_SPLIT: dict[str, int] = {
-    "estimators/gpr.py": 420,  # engineer regcls, session 6 (420 lines on main 8155b43)
 }
 
 

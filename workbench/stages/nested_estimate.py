@@ -231,7 +231,9 @@ def _chain(ctx) -> tuple[str, ...]:
         name = todo.pop()
         if name in graph:
             continue
-        graph[name] = {d for d in _spec(name).inputs if d in enabled}
+        # the stage's declared input order, not a set: the chain (and the report's sentence naming
+        # it) must not depend on the process's string-hash seed
+        graph[name] = tuple(d for d in _spec(name).inputs if d in enabled)
         todo.extend(graph[name])
     return tuple(graphlib.TopologicalSorter(graph).static_order())
 
