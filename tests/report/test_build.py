@@ -387,6 +387,8 @@ def test_warm_run_all_keeps_an_up_to_date_page_and_renders_a_changed_one(tmp_pat
     # overridden sections (a test hook) always render
     batch.run_all([p], reports, tmp_path / "wb", registry=REGISTRY, sections=SECTIONS)
     assert "up to date" not in capsys.readouterr().out
+    # ... and the page they rendered is not taken for the study's own next time
+    assert "up to date" not in run_twice_seen() and "Second stage" not in page_path.read_text()
 
 
 def test_page_stamp_changes_with_what_the_page_shows(tmp_path):

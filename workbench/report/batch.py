@@ -73,15 +73,16 @@ def run_all(
             if not quiet:
                 print(f"{line} -> {value[1]}")
 
-        kept = _kept_page(config, run, out_root, sections)
+        # overridden sections (tests) are not in the stamp: such a page is always rendered and never stamped
+        stamp = None if sections is not None else page_stamp(config, run.manifest, out_root, run.workdir)
+        kept = _kept_page(config, out_root, stamp)
         if kept is not None:  # same results, settings and code: the page on disk is the one it would render
             rendered(kept, line=line + " (report up to date)")
         else:
-            def render(config=config, run=run) -> tuple[IndexEntry, Path]:
+            def render(config=config, run=run, stamp=stamp) -> tuple[IndexEntry, Path]:
                 report = build_study_report(config, out_root, workdir, sections=sections, update_index=False,
                                             run=run)
-                stamps.record(report.path, page_stamp(config, run.manifest, out_root, run.workdir),
-                              also=[report.path.parent / SUMMARY_FILE])
+                stamps.record(report.path, stamp, also=[report.path.parent / SUMMARY_FILE])
                 return report.entry, report.path
 
             # the page is rendered in a child while the next study is read back (two cores)
@@ -102,14 +103,12 @@ def run_all(
     return index
 
 
-def _kept_page(config: Any, run: ReopenedStudy, out_root: Path,
-               sections: Mapping[str, SectionFn] | None) -> tuple[IndexEntry, Path] | None:
-    """The study's index entry and page when the page on disk is up to date (:mod:`~workbench.report.page_stamp`)."""
-    if sections is not None:  # overridden sections (tests): always render
-        return None
+def _kept_page(config: Any, out_root: Path, stamp: str | None) -> tuple[IndexEntry, Path] | None:
+    """The study's index entry and page when the page on disk was rendered from ``stamp``
+    (:mod:`~workbench.report.page_stamp`); None: render it."""
     folder = out_root / config.name
     path, summary = folder / "index.html", folder / SUMMARY_FILE
-    if not stamps.is_current(path, page_stamp(config, run.manifest, out_root, run.workdir), also=[summary]):
+    if not stamps.is_current(path, stamp, also=[summary]):
         return None
     entry = read_index_entry(summary)
     if entry is None:
