@@ -4,8 +4,9 @@ User errors (bad study file, bad data, bad artefact) print one paragraph and exi
 no traceback reaches the user for them.
 
 The commands live in :mod:`workbench.commands` (one module per command group) and
-:mod:`workbench.deploy.commands` (``predict`` / ``stream``); this module builds the parser from
-them and turns errors into one paragraph and an exit code.
+:mod:`workbench.deploy.commands` (``predict`` / ``stream``; their arguments in
+:mod:`workbench.commands.predicting`); this module builds the parser from them and turns errors
+into one paragraph and an exit code.
 """
 
 from __future__ import annotations
@@ -18,9 +19,9 @@ import textwrap
 from workbench.commands.console import one_paragraph
 from workbench.commands.data import add_data_parsers
 from workbench.commands.model_export import add_export_parser, export_study_model
+from workbench.commands.predicting import add_predict_parsers
 from workbench.commands.running import add_run_parsers
 from workbench.commands.study_files import add_study_file_parsers, misleading_figure_warnings
-from workbench.deploy.commands import add_predict_parsers
 from workbench.errors import WorkbenchError
 
 __all__ = ["build_parser", "export_study_model", "main", "misleading_figure_warnings", "one_paragraph"]

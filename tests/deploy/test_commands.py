@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 
 from tests.deploy.helpers import FEATURES, export, raw_run, training_table
+from workbench.commands.predicting import add_predict_parsers
 from workbench.deploy import load_model
-from workbench.deploy.commands import add_predict_parsers
 from workbench.errors import DataError
 
 
