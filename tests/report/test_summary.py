@@ -10,7 +10,14 @@ import pytest
 from tests.conftest import make_toy_dataset
 from tests.stages.test_nested_estimate import SMALL, _config
 from workbench.report.build import build_study_report
-from workbench.report.summary import INDEX_COLUMNS, _worst_cell, index_columns, run_summary, summary_text
+from workbench.report.summary import (
+    INDEX_COLUMNS,
+    _worst_cell,
+    index_columns,
+    run_summary,
+    summary_lines,
+    summary_text,
+)
 from workbench.study import run_study
 
 SCHEMA = {"model", "params", "features", "headline", "optimistic", "zero_r", "published", "warnings"}
@@ -69,3 +76,21 @@ def test_worst_confusion_cell_hand_computed():
     assert cell == {"kind": "confusion", "true": "moderate", "predicted": "low", "count": 5,
                     "share_of_true": pytest.approx(5 / 16)}
     assert _worst_cell(np.eye(3), ("a", "b", "c")) is None
+
+
+def test_a_study_without_an_honest_estimate_has_no_honest_figure_and_says_so(tmp_path):
+    """decision without nested_estimate or test set: the fold mean that chose the model is not headlined as honest."""
+    ds = make_toy_dataset(n_per_class=30, n_runs=6)
+    stages = {"baselines": {"models": ["zero_r", "naive_bayes"]}, "significance": {"mcnemar": False}, "decision": {}}
+    out = run_study(_config(stages, name="no_nested_toy"), dataset=ds, workdir=tmp_path)
+    s = run_summary(out)
+    dec = out.results["decision"]
+    assert s["headline"] is None and s["gap"] is None
+    assert s["optimistic"]["value"] == pytest.approx(dec.fold_scores.mean("accuracy"))
+    first = s["warnings"][0]
+    assert first["kind"] == "no_honest_figure" and "nested_estimate" in first["message"]
+    assert f"{s['optimistic']['value']:.3f}" in first["message"]
+    honest = dict(summary_lines(s))
+    assert honest["Honest figure"].startswith("- (not estimated")
+    assert index_columns(s)[1] == "-"
+    json.dumps(s)

@@ -1,7 +1,7 @@
 """Warnings where a figure would mislead: pure functions of the study, its data, folds and results.
 
 Shown in the answer summary (and ``summary.json``), in the report and by ``workbench validate``.
-Four situations, each a separate check:
+Five situations, each a separate check:
 
 ``row_level_folds``
     The data has a run/group column but the folds are row-level (or cut runs into blocks that
@@ -16,6 +16,10 @@ Four situations, each a separate check:
 ``low_power``
     A paired test rests on fewer than 10 paired results: "not significantly different" then says
     little (the test would miss real differences).
+``no_honest_figure``
+    The study chose a model (``decision``) but has neither a nested estimate nor an untouched test
+    set: its only figure is the chosen model's mean over the folds that chose it, which the
+    selection flatters (the maximum of several noisy means is biased upwards; Cawley & Talbot 2010).
 """
 
 from __future__ import annotations
@@ -118,6 +122,18 @@ def low_power(n_paired: int, stages: Iterable[str]) -> list[dict]:
     return [warning("low_power",
                     f"the paired tests ({', '.join(testing)}) rest on {n_paired} paired results (< {MIN_PAIRED}): "
                     "low power -- 'not significantly worse' is weak evidence of being as good.")]
+
+
+def no_honest_figure(optimistic: Mapping[str, Any] | None) -> list[dict]:
+    """The warning for a study whose only figure is the one its selection was made on."""
+    shown = ""
+    if optimistic and optimistic.get("value") is not None:
+        shown = f" ({optimistic.get('metric', '')} {optimistic['value']:.3f})"
+    return [warning("no_honest_figure",
+                    f"no honest figure: the only estimate{shown} is the chosen model's mean over the folds that "
+                    "also chose it, which the selection flatters (the best of several noisy means is biased "
+                    "upwards). Add `nested_estimate: {}` to the study's stages for the estimate on data the "
+                    "selection never saw (or hold out a test split).")]
 
 
 def study_warnings(config: Any, dataset: Any, splits: Any, stages: Iterable[str],

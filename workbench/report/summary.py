@@ -153,8 +153,9 @@ def _from_decision(dec: Any, rc: ReportContext) -> dict[str, Any]:
         w = wilson_interval(int(round(tm["accuracy"] * n)), n)
         out["headline"] = _figure(m, tm["accuracy"], f"untouched test set of {n} rows read once after the decision "
                                   f"({'grouped' if sp.grouped else 'row-level'}; Wilson interval)", (w.low, w.high))
-    else:
-        out["headline"] = out["optimistic"]
+    else:  # no estimate on data the selection never saw: no honest figure (a warning says so)
+        out["headline"] = None
+        out["no_honest_figure"] = True
     if out["confusion"] is not None:
         out["confusion"] = np.asarray(out["confusion"])
     return out
@@ -222,6 +223,8 @@ def build_summary(rc: ReportContext, *, links: Mapping[str, str] | None = None,
     confusion = part.get("confusion")
     warnings = misleading.study_warnings(cfg, ds, rc.splits, stages, confusion=confusion,
                                          nested_grouped=bool(ne is not None and ne.grouped)) if ds is not None else []
+    if part.get("no_honest_figure"):
+        warnings = [*misleading.no_honest_figure(opt), *warnings]
     test = None
     if dec is not None and getattr(dec, "test_metrics", None) and ne is not None:
         n = len(dec.test_rows)
@@ -259,6 +262,11 @@ def build_summary(rc: ReportContext, *, links: Mapping[str, str] | None = None,
     }
 
 
+#: The answer's "Honest figure" when the study has no estimate on data its selection never saw.
+NOT_ESTIMATED = (" (not estimated: no nested_estimate stage and no untouched test set; add "
+                 "`nested_estimate: {}` to the study's stages)")
+
+
 def _fmt(fig: Mapping[str, Any] | None) -> str:
     if not fig or fig.get("value") is None:
         return "-"
@@ -277,7 +285,8 @@ def summary_lines(s: Mapping[str, Any]) -> list[tuple[str, str]]:
         ("Chosen model", str(s.get("model") or "-")),
         ("Features", ", ".join(s.get("features") or []) or "-"),
         ("Parameters", ", ".join(f"{k}={v}" for k, v in (s.get("params") or {}).items()) or "(defaults)"),
-        ("Honest figure", _fmt(s.get("headline")) + (f" -- {s['headline']['protocol']}" if s.get("headline") else "")),
+        ("Honest figure", _fmt(s.get("headline")) + (f" -- {s['headline']['protocol']}" if s.get("headline") else
+                                                     NOT_ESTIMATED if s.get("optimistic") else "")),
         ("Optimistic figure", _fmt(s.get("optimistic"))
          + (f" -- {s['optimistic']['protocol']}" if s.get("optimistic") else "")),
         ("Gap (optimistic - honest)", "-" if s.get("gap") is None else f"{s['gap']:+.3f}"),
@@ -302,7 +311,8 @@ def summary_lines(s: Mapping[str, Any]) -> list[tuple[str, str]]:
 
 def summary_section(s: Mapping[str, Any]) -> Section:
     """The report's first section ("summary", open by default): the answer and its warnings."""
-    verdict = f"{s.get('model') or 'No model chosen'}: honest {_fmt(s.get('headline'))}"
+    honest = _fmt(s.get("headline")) if s.get("headline") else "figure not estimated"
+    verdict = f"{s.get('model') or 'No model chosen'}: honest {honest}"
     if s.get("optimistic") and s["optimistic"].get("value") is not None:
         verdict += f"; paper-style {_fmt(s['optimistic'])}"
     blocks: list = [Text(verdict + ".", kind="verdict")]
