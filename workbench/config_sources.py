@@ -80,6 +80,11 @@ class TableSource(Source):
     group: str | None = None
     """Column naming the runs (kept out of the features; the column of group-aware splits). Default:
     ``run`` when the table has it."""
+    time: str | Literal[False] | None = None
+    """Column of the time within a run (kept out of the features; the per-run plots' axis). Default:
+    every column named ``t``, ``time``, ``timestamp``, ``stamp`` or ``time_s`` is kept out of the
+    features and the first is the time column (a note says so). ``false``: no time column, such
+    columns may be features."""
     classes: tuple[str, ...] | None = None
     """Class order of a class target (e.g. ``[low, moderate, high]``); a label not listed is an error.
     Default: the ARFF/Parquet declaration, else numbers by value, else alphabetical."""

@@ -8,9 +8,13 @@ the key it set, with the flag that overrides it. Choices:
   because the rows of one run are autocorrelated and row-level folds flatter every model;
   otherwise 10-fold cross-validation repeated 10 times (5 x 2 on large tables);
 * slip outside [0, 100] %: kept (``out_of_range: keep``; the class bins are open-ended);
+* a continuous numeric target with ``--task classification``: cut into the slip classes
+  (``data.labels``: ``low < 30 <= moderate < 60 <= high``), not one class per value;
+* a time column (``t``, ``time``, ``timestamp``, ...) is written as ``data.time``: never a feature;
 * stages: classification runs EDA, baselines, filter and wrapper selection, the paired tests and
-  the decision; regression runs EDA, the regression baselines (mean = ZeroR, median) and the
-  filter ranking, the stages that support a continuous target today.
+  the decision; regression runs EDA, the regression baselines (mean = ZeroR, median), the filter
+  ranking, the paired tests on RMSE and the decision (a region of practical equivalence of 1 % of
+  the target's range); both end with the nested estimate, the honest headline.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import re
 from datetime import UTC, datetime
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from workbench.data.inspect import DataSummary
@@ -71,6 +76,18 @@ def _run_splits(s: DataSummary) -> list[str]:
             "  group: run", f"  n_splits: {k}", "  n_repeats: 1"]
 
 
+#: The last stage of every written study: the honest headline (the whole selection re-run in outer folds).
+NESTED = ("  nested_estimate: {}        # the honest figure: every choosing step re-run inside 5 outer folds,",
+          "                             # scored on rows it never chose on (whole runs out when there is a run column)")
+
+
+def _rope(s: DataSummary) -> float:
+    """Region of practical equivalence for RMSE: 1 % of the target's range, two significant digits."""
+    lo, hi = s.target_range or (0.0, 100.0)
+    span = hi - lo if np.isfinite(hi - lo) and hi > lo else 1.0
+    return float(f"{span / 100:.2g}")
+
+
 def _stages(s: DataSummary) -> list[str]:
     if s.task == "regression":
         return [
@@ -79,6 +96,10 @@ def _stages(s: DataSummary) -> list[str]:
             "  baselines: {}              # regression line-up: zero_r_regressor (mean = ZeroR), median_regressor,",
             "                             # ridge, random_forest_regressor, knn_regressor; RMSE / MAE / R^2",
             "  filter_selection: {}       # Pearson and mutual-information rankings of the features",
+            "  significance: {metric: rmse}",
+            f"  decision: {{rope: {{rmse: {_rope(s):g}}}}}   # RMSE differences below this (1 % of the target's "
+            "range) count as equivalent; set your own",
+            *NESTED,
         ]
     model = "naive_bayes" if len(s.features) > 30 else "j48"
     return [
@@ -89,6 +110,7 @@ def _stages(s: DataSummary) -> list[str]:
         f"  wrapper_selection: {{model: {model}, sffs_max_features: 10}}",
         "  significance: {}",
         "  decision: {}",
+        *NESTED,
     ]
 
 
@@ -128,12 +150,18 @@ def _table_data(s: DataSummary, rel: str) -> list[str]:
     lines = ["data:", "  source: table", f"  path: {_q(rel)}", f"  target: {_q(s.target)}", f"  task: {s.task}"]
     if s.group:
         lines.append(f"  group: {_q(s.group)}               # kept out of the features")
-    if s.task == "classification" and s.classes:
+    if s.time:
+        lines.append(f"  time: {_q(s.time)}                # the time within a run: kept out of the features")
+    if s.labels is not None:
+        edges, names = list(s.labels.edges), list(s.labels.names)
+        lines.append(f"  labels: {{edges: {_q(edges)}, names: {_q(names)}}}   # the continuous target cut "
+                     "into slip classes (low < 30 <= moderate < 60 <= high, %); edit the edges")
+    elif s.task == "classification" and s.classes:
         lines.append(f"  classes: {_q(list(s.classes))}   # class order of the tables and figures")
         if s.other_classes == "drop":
             lines.append("  other_classes: drop          # rows of the classes not listed are removed (counted)")
     lo, hi = s.target_range or (0.0, 100.0)
-    if s.task == "regression" and "slip" in str(s.target).lower():
+    if (s.task == "regression" and "slip" in str(s.target).lower()) or s.labels is not None:
         n = "some" if (lo < 0 or hi > 100) else "no"
         lines.append(f"  out_of_range: keep          # {n} values outside slip_range ({lo:g} .. {hi:g} seen): "
                      "keep | clip | drop | error")

@@ -86,3 +86,44 @@ def test_parquet_table(tmp_path):
         tmp_path / "t.parquet")
     s = inspect_path(tmp_path / "t.parquet")
     assert (s.target, s.task, s.group, s.n_groups) == ("slip", "regression", "run", 3)
+
+
+def _continuous_slip_table(path):
+    rng = np.random.default_rng(0)
+    n = 60
+    frame = pd.DataFrame({"trial": np.repeat(["a", "b", "c"], n // 3), "time_s": np.tile(np.arange(20) / 20, 3),
+                          "torque": rng.normal(size=n), "slip_pct": np.linspace(0.5, 99.5, n)})
+    frame.to_csv(path, index=False)
+    return frame
+
+
+def test_a_continuous_target_asked_to_be_classes_is_cut_into_the_slip_classes(tmp_path):
+    """--task classification on 60 distinct slip values: three slip classes (data.labels), not 60 classes."""
+    from workbench.data.sources import load_dataset
+    from workbench.study import load_study
+    from workbench.study_init import write_study
+
+    _continuous_slip_table(tmp_path / "t.csv")
+    s = inspect_path(tmp_path / "t.csv", task="classification")
+    assert s.classes == ("low", "moderate", "high") and s.labels is not None
+    # linspace(0.5, 99.5, 60): 0.5 + 99 k / 59 < 30 for k <= 17, < 60 for k <= 35
+    assert s.class_counts == {"low": 18, "moderate": 18, "high": 24}
+    study = write_study(s, tmp_path / "s.yaml")
+    text = study.read_text()
+    assert "labels: {edges: [30.0, 60.0], names: [low, moderate, high]}" in text and "classes:" not in text
+    assert "time: time_s" in text and "nested_estimate: {}" in text
+    ds = load_dataset(load_study(study))
+    assert ds.classes == ("low", "moderate", "high") and ds.features == ("torque",) and ds.time == "time_s"
+
+
+def test_a_regression_study_is_written_with_a_decision_and_the_honest_estimate(tmp_path):
+    from workbench.study import load_study
+    from workbench.study_init import write_study
+
+    _continuous_slip_table(tmp_path / "t.csv")
+    s = inspect_path(tmp_path / "t.csv")
+    assert s.task == "regression" and s.labels is None
+    cfg = load_study(write_study(s, tmp_path / "r.yaml"))
+    assert list(cfg.stages)[-3:] == ["significance", "decision", "nested_estimate"]
+    assert cfg.stages["significance"].metric == "rmse"
+    assert cfg.stages["decision"].rope == {"rmse": 0.99}  # 1 % of the range 0.5 .. 99.5

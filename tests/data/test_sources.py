@@ -77,3 +77,28 @@ def test_resolve_path_relative_to_study_and_env(tmp_path, monkeypatch):
     assert resolve_path("d/x.csv", str(tmp_path / "p" / "s.yaml")) == (tmp_path / "p" / "d" / "x.csv").resolve()
     monkeypatch.setenv("WB_TEST_DIR", str(tmp_path))
     assert resolve_path("$WB_TEST_DIR/x.csv", None) == tmp_path / "x.csv"
+
+
+def _timed_frame():
+    return pd.DataFrame({"run": ["a"] * 4 + ["b"] * 4, "time_s": np.tile(np.arange(4) * 0.1, 2),
+                         "torque": np.arange(8.0), "slip": [1.0, 2, 3, 4, 5, 6, 7, 8]})
+
+
+def test_a_time_column_is_found_by_name_and_kept_out_of_the_features(tmp_path):
+    ds = load_dataset(_table_study(tmp_path, _timed_frame(), target="slip", task="regression"))
+    assert ds.features == ("torque",) and ds.time == "time_s" and ds.group == "run"
+    assert any("'time_s' is taken as the time within a run" in n for n in ds.notes)
+    ds = load_dataset(_table_study(tmp_path, _timed_frame(), target="slip", task="regression", time=False))
+    assert ds.features == ("time_s", "torque") and ds.time is None
+    frame = _timed_frame().rename(columns={"time_s": "clock"})
+    ds = load_dataset(_table_study(tmp_path, frame, target="slip", task="regression", time="clock"))
+    assert ds.features == ("torque",) and ds.time == "clock" and not any("time within" in n for n in ds.notes)
+
+
+@pytest.mark.parametrize(("data", "message"), [
+    ({"time": "clock"}, "data.time: no column 'clock' in the table"),
+    ({"time": "time_s", "features": ["time_s", "torque"]}, "data.time: 'time_s' is also listed in data.features"),
+])
+def test_a_declared_time_column_must_exist_and_not_be_a_feature(tmp_path, data, message):
+    with pytest.raises(DataError, match=message):
+        load_dataset(_table_study(tmp_path, _timed_frame(), target="slip", task="regression", **data))

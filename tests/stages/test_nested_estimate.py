@@ -174,3 +174,25 @@ def test_two_steps_picking_the_same_model_and_features_share_one_outer_refit(tmp
     assert sorted(calls) == ["j48", "naive_bayes"]                      # one j48 refit for two steps
     steps = out.steps.set_index("step")
     assert steps.loc["tuning", "outer_accuracy"] == steps.loc["decision", "outer_accuracy"]
+
+
+def test_too_few_runs_for_the_default_folds_lower_them_but_never_an_explicit_setting():
+    from workbench.data.splits import outer_folds
+    from workbench.stages.nested_estimate import NestedEstimateParams, _fit_to_groups, inner_protocol
+
+    splits = _config(SMALL, splits={"protocol": "group_kfold", "group": "run", "n_splits": 5}).splits
+    y = np.tile(["a", "b"], 30)
+    groups = np.repeat(np.arange(6), 10)          # 6 runs of 10 rows
+    p = _fit_to_groups(NestedEstimateParams(), groups, splits, before=True)
+    assert p.outer_folds == 5                      # 6 runs: 5 outer folds are possible
+    folds, _ = outer_folds(y, groups, p.outer_folds, seed=0, task="classification")
+    fewest = min(len(np.unique(groups[f.train])) for f in folds)
+    assert fewest == 4                             # a fold of 2 runs leaves 4 for the inner folds
+    p = _fit_to_groups(p, groups, splits, folds=folds)
+    assert inner_protocol(splits, p)[0] == 4
+    three = np.repeat(np.arange(3), 20)
+    assert _fit_to_groups(NestedEstimateParams(), three, splits, before=True).outer_folds == 3
+    explicit = NestedEstimateParams(outer_folds=5, inner_splits=5)
+    assert _fit_to_groups(explicit, three, splits, before=True).outer_folds == 5
+    assert _fit_to_groups(explicit, groups, splits, folds=folds).inner_splits == 5
+    assert _fit_to_groups(NestedEstimateParams(), None, splits) == NestedEstimateParams()

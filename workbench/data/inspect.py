@@ -30,6 +30,7 @@ import pandas as pd
 
 from workbench.config_errors import did_you_mean
 from workbench.data.arff import read_arff_text
+from workbench.data.labels import LabelSpec, slip_classes
 from workbench.errors import DataError
 
 MAX_CLASSES = 20
@@ -88,6 +89,8 @@ class DataSummary:
     notes: tuple[str, ...] = ()
     other_classes: str = "error"
     """``drop`` when ``--classes`` named a subset of a table's classes (``data.other_classes``)."""
+    labels: LabelSpec | None = None
+    """The slip classes a continuous target is cut into when classification was asked for (``data.labels``)."""
 
 
 def read_sample(path: Path, nrows: int | None = SAMPLE_ROWS) -> tuple[pd.DataFrame, dict[str, tuple[str, ...]]]:
@@ -183,8 +186,16 @@ def inspect_table(path: Path, *, target: str | None = None, task: str | None = N
     rate = None
     if time is not None:
         rate = _rate(frame.groupby(frame[group], sort=False)[time].head(1000) if group else frame[time])
-    classes, ordered, counts, span = None, False, {}, None
-    if task == "classification":
+    classes, ordered, counts, span, bins = None, False, {}, None, None
+    if task == "classification" and columns[target] == "numeric" and not (integral and len(distinct) <= MAX_CLASSES):
+        # a continuous target asked to be classes: cut into the slip classes (data.labels), not one per value
+        bins = LabelSpec()
+        values = y.dropna().to_numpy(dtype=float)
+        span = (float(values.min()), float(values.max()))
+        classes, ordered = tuple(bins.names), True
+        cut = slip_classes(values, tuple(bins.edges), tuple(bins.names))
+        counts = {c: int(np.sum(cut == c)) for c in classes}
+    elif task == "classification":
         labels = [str(v) for v in distinct]
         classes, ordered = class_order(labels, nominal.get(target))
         counts = {c: int(n) for c, n in y.astype(str).value_counts().reindex(list(classes)).fillna(0).items()}
@@ -204,7 +215,7 @@ def inspect_table(path: Path, *, target: str | None = None, task: str | None = N
         kind="table", path=path, n_rows=len(frame), columns=columns, target=target, target_candidates=candidates,
         task=task, classes=classes, class_counts=counts, ordered=ordered, target_range=span, group=group,
         n_groups=int(frame[group].nunique()) if group else None, time=time, rate_hz=rate, features=features,
-        notes=tuple(notes),
+        notes=tuple(notes), labels=bins,
     )
 
 

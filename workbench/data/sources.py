@@ -38,6 +38,7 @@ import pandas as pd
 from workbench.data.cleaning import drop_out_of_range_slip
 from workbench.data.dataset import Dataset
 from workbench.data.features import build_feature_table
+from workbench.data.inspect import TIME_HINTS
 from workbench.data.io import load_table
 from workbench.data.labels import LabelSpec, slip_classes
 from workbench.data.rover_dataset import simulated_rover
@@ -195,11 +196,28 @@ def simulated_single_wheel(data, *, seed: int) -> Dataset:
     )
 
 
+def _table_time(declared: str | bool | None, names: tuple[str, ...], frame: pd.DataFrame,
+                features: tuple[str, ...], *, source: str) -> str | None:
+    """The table's time column: the declared one (which must exist), else the first name-matched non-feature."""
+    if isinstance(declared, str):
+        if declared not in frame:
+            raise DataError(f"data.time: no column {declared!r} in the table; columns: "
+                            f"{', '.join(map(str, frame.columns))}", source=source)
+        if declared in features:
+            raise DataError(f"data.time: {declared!r} is also listed in data.features; a time column is "
+                            "not a feature (drop it from one of the two)", source=source)
+        return declared
+    return next((c for c in names if c in frame and c not in features), None)
+
+
 def table_dataset(data, *, study_file: str | None, n_folds: int | None = None) -> Dataset:
     """A user's feature table (CSV/Parquet/ARFF), validated at entry by :func:`workbench.data.io.load_table`."""
 
     path = resolve_path(data.path, study_file)
-    keep = tuple(dict.fromkeys(c for c in (data.group or "run", "t", data.continuous_target) if c))
+    # a time column is never a feature (within a run it only says when): the declared one, else any
+    # column named like one (workbench.data.inspect.TIME_HINTS); time: false keeps none out
+    times = (data.time,) if isinstance(data.time, str) else () if data.time is False else TIME_HINTS
+    keep = tuple(dict.fromkeys(c for c in (data.group or "run", *times, data.continuous_target) if c))
     discretise = data.labels is not None and data.task == "classification"
     loaded = load_table(
         path,
@@ -214,10 +232,14 @@ def table_dataset(data, *, study_file: str | None, n_folds: int | None = None) -
     frame = loaded.frame.copy()
     features = tuple(loaded.features)
     classes = loaded.classes
+    time = _table_time(data.time, times, frame, features, source=str(path))
     continuous = data.continuous_target if data.continuous_target in frame else None
     edges = None
     target = data.target
     notes = list(loaded.warnings)
+    if time is not None and data.time is None:
+        notes.append(f"column {time!r} is taken as the time within a run (data.time) and kept out of the "
+                     "features; set data.time: false to use it as a feature")
     changed = False
     if discretise or data.task == "regression":
         # The declared slip-range policy (workbench.data.slip_range): keep by default, never a
@@ -246,7 +268,7 @@ def table_dataset(data, *, study_file: str | None, n_folds: int | None = None) -
         classes=tuple(classes) if classes else None,
         continuous=continuous,
         group=(data.group or "run") if (data.group or "run") in frame else None,
-        time="t" if "t" in frame else None,
+        time=time,
         simulated=False,
         class_edges=edges,
         notes=tuple(notes),
