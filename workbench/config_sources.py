@@ -106,6 +106,13 @@ class TableSource(Source):
         """The effective ``out_of_range`` policy (``drop_out_of_range: true`` means ``drop``)."""
         return self.out_of_range or ("drop" if self.drop_out_of_range else "keep")
 
+    @field_validator("time", mode="before")
+    @classmethod
+    def _time_column(cls, v: Any) -> Any:
+        if v is None or v is False or (isinstance(v, str) and v):
+            return v
+        raise ValueError(f"expected a column name (the time within a run) or false (no time column), got {v!r}")
+
     @field_validator("features")
     @classmethod
     def _some_features(cls, v: tuple[str, ...] | None) -> tuple[str, ...] | None:

@@ -102,3 +102,19 @@ def test_a_time_column_is_found_by_name_and_kept_out_of_the_features(tmp_path):
 def test_a_declared_time_column_must_exist_and_not_be_a_feature(tmp_path, data, message):
     with pytest.raises(DataError, match=message):
         load_dataset(_table_study(tmp_path, _timed_frame(), target="slip", task="regression", **data))
+
+
+@pytest.mark.parametrize("value", [True, "", 5])
+def test_data_time_must_be_a_column_name_or_false(tmp_path, value):
+    from workbench.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="data.time.*expected a column name .* or false"):
+        _table_study(tmp_path, _timed_frame(), target="slip", task="regression", time=value)
+
+
+def test_validate_checks_a_declared_time_column(tmp_path):
+    from workbench.data.preflight import check_table
+
+    cfg = _table_study(tmp_path, _timed_frame(), target="slip", task="regression", time="clock")
+    with pytest.raises(DataError, match="data.time: no column 'clock'"):
+        check_table(cfg)

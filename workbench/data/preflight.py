@@ -40,6 +40,8 @@ def check_table(config) -> list[str]:
     _need(data.target, columns, "data.target", source)
     for f in data.features or ():
         _need(f, columns, "data.features", source)
+    if isinstance(data.time, str):
+        _need(data.time, columns, "data.time", source)
     group = data.group or "run"
     if config.splits.protocol in GROUPED:
         _need(config.splits.group, columns, f"splits.group (protocol {config.splits.protocol})", source)
