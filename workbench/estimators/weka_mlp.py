@@ -115,8 +115,8 @@ class WekaMLPClassifier(ClassifierMixin, BaseEstimator):
             value = getattr(self, name)
             return isinstance(value, Real) and not isinstance(value, bool)
 
-        if not number("learning_rate") or not self.learning_rate > 0:
-            raise ValueError(f"learning_rate must be a number > 0; received {self.learning_rate!r}")
+        if not number("learning_rate") or not 0 < self.learning_rate < np.inf:
+            raise ValueError(f"learning_rate must be a finite number > 0; received {self.learning_rate!r}")
         if not number("momentum") or not 0 <= self.momentum < 1:
             raise ValueError(f"momentum must be a number in [0, 1); received {self.momentum!r}")
         if not isinstance(self.n_epochs, Integral) or isinstance(self.n_epochs, bool) or self.n_epochs < 1:
@@ -201,7 +201,8 @@ class WekaMLPClassifier(ClassifierMixin, BaseEstimator):
 
     def predict(self, X):
         """The first class of largest probability (Weka's ``classifyInstance``)."""
-        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+        proba = self.predict_proba(X)  # checks the fit first
+        return self.classes_[np.argmax(proba, axis=1)]
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()

@@ -26,7 +26,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _sigmoid(v: float) -> float:  # pragma: no cover - compiled
     if v < -45.0:
         return 0.0
@@ -35,7 +35,7 @@ def _sigmoid(v: float) -> float:  # pragma: no cover - compiled
     return 1.0 / (1.0 + math.exp(-v))
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _forward(x: np.ndarray, w_hidden: np.ndarray, w_out: np.ndarray, out_hidden: np.ndarray,
              out: np.ndarray) -> None:  # pragma: no cover - compiled
     n_hidden, n_in = w_hidden.shape[0], x.shape[0]
@@ -51,7 +51,7 @@ def _forward(x: np.ndarray, w_hidden: np.ndarray, w_out: np.ndarray, out_hidden:
         out[c] = _sigmoid(v)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def train(X: np.ndarray, codes: np.ndarray, w_hidden: np.ndarray, w_out: np.ndarray, learning_rate: float,
           momentum: float, n_epochs: int, decay: bool) -> bool:  # pragma: no cover - compiled; tested via fit
     """Train in place for ``n_epochs`` passes over the rows in order; False when the error diverged.
@@ -112,7 +112,7 @@ def train(X: np.ndarray, codes: np.ndarray, w_hidden: np.ndarray, w_out: np.ndar
     return True
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def outputs(X: np.ndarray, w_hidden: np.ndarray, w_out: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
     """The output units' values for each row of the normalised ``X`` (before Weka's normalisation to a distribution)."""
     n_rows = X.shape[0]
