@@ -42,7 +42,8 @@ def xy() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 @cache
 def fitted(name: str):
-    """A fitted estimator by short name: j48, forest, forest_reg, tree_reg, discretised, gpr, fast_gpr, logistic."""
+    """A fitted estimator by short name: j48, forest, forest_reg, tree_reg, discretised, gpr, fast_gpr, logistic,
+    weka_mlp."""
     from sklearn.ensemble import RandomForestClassifier, RandomForestRegressor
     from sklearn.tree import DecisionTreeRegressor
 
@@ -71,6 +72,9 @@ def fitted(name: str):
             return est.fit(X[sub], slip[sub])
         if name == "fast_gpr":
             return FastGPRegressor(n_restarts_optimizer=0, fast=True, subsample_size=60, random_state=0).fit(X[sub], slip[sub])
+        if name == "weka_mlp":  # 50 epochs keep the test fast; the weights are what is stored
+            est = build_model("weka_mlp", n_features=4, n_classes=3, seed=0, classes=tuple(CLASSES))
+            return est.set_params(n_epochs=50).fit(X, cls)
         if name == "logistic":
             return build_model("logistic", n_features=4, n_classes=3, seed=0).fit(X, cls)
     raise KeyError(name)

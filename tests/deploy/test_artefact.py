@@ -32,6 +32,21 @@ def test_round_trip_classifier_equals_in_process(tmp_path):
     assert list(out.columns[:2]) == ["run", "t"]
 
 
+def test_round_trip_weka_mlp_through_the_allow_list(tmp_path):
+    """The Weka MLP is arrays and parameters only: skops rebuilds it from the allow-list, predictions unchanged."""
+    est = fitted("weka_mlp")
+    path = export(tmp_path, "weka_mlp")
+    assert read_manifest(path)["trusted_types"] == ["workbench.estimators.weka_mlp.WekaMLPClassifier"]
+    model = load_model(path)
+    X = _table()[list(FEATURES)].to_numpy()
+    out = model.predict_table(_table())
+    assert (out["class"].to_numpy() == est.predict(X)).all()
+    proba = est.predict_proba(X)
+    for j, c in enumerate(est.classes_):
+        np.testing.assert_array_equal(out[f"p_{c}"].to_numpy(), proba[:, j])
+    assert list(est.classes_) == list(CLASSES)  # declared order, not sorted
+
+
 def test_round_trip_regressor_as_classifier(tmp_path):
     est = fitted("tree_reg")
     model = load_model(export(tmp_path, "tree_reg"))

@@ -21,7 +21,7 @@ from workbench.study import load_study
 
 ROOT = Path(__file__).resolve().parents[2]
 #: The zoo models skl2onnx cannot convert: the workbench's own estimators, and kernel ridge.
-OWN = {"zero_r", "one_r", "c45", "bp", "ga_bp"}
+OWN = {"zero_r", "one_r", "c45", "weka_mlp", "bp", "ga_bp"}
 #: skl2onnx has no converter for these: kernel ridge and the regression baselines
 #: (scikit-learn's DummyRegressor, mean and median); each is refused with the model's name.
 NO_CONVERTER = {"krr", "zero_r_regressor", "median_regressor"}

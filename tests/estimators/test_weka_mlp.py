@@ -34,9 +34,9 @@ JAVA_PROGRAM = """import java.util.Random;
 public class R { public static void main(String[] a) { for (String s : a) { Random r = new Random(Long.parseLong(s));
   StringBuilder b = new StringBuilder(s);
   for (int i = 0; i < 3; i++) b.append(' ').append(Double.toString(r.nextDouble()));
-  for (int bound : new int[]{%s}) b.append(' ').append(r.nextInt(bound));
+  for (int bound : new int[]{BOUNDS}) b.append(' ').append(r.nextInt(bound));
   System.out.println(b); } } }
-""" % ", ".join(map(str, BOUNDS))
+""".replace("BOUNDS", ", ".join(map(str, BOUNDS)))
 
 
 def _ours(seed: int) -> tuple[tuple[float, ...], tuple[int, ...]]:

@@ -165,7 +165,7 @@ def test_single_wheel_folds_match_weka(tmp_path):
                       _write_arff(tmp_path / f"te{k}.arff", X[te], y[te], classes), ()))
         ours.append(WekaMLPClassifier(class_order=classes).fit(X[tr], y[tr]))
     weka = _weka(cases)
-    for (tr, te), model, theirs in zip(folds, ours, weka, strict=True):
+    for (_, te), model, theirs in zip(folds, ours, weka, strict=True):
         mine = _ours_by_node(model)
         for node, w in theirs["weights"].items():
             np.testing.assert_allclose(mine[node], w, rtol=1e-9, atol=1e-11, err_msg=f"node {node}")

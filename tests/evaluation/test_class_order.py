@@ -43,3 +43,15 @@ def test_holdout_and_wrapper_fits_use_the_declared_order():
                    None, DECLARED)
     [[(pred, _, _)]] = fit_batch(batch)
     assert set(np.asarray(pred).tolist()) == {"low"}
+
+
+def test_weka_mlp_is_seeded_by_the_fold_and_fitted_on_the_declared_labels():
+    est = build_model("weka_mlp", n_features=2, n_classes=3, seed=17, classes=DECLARED)
+    assert (est.class_order, est.random_state, est.n_epochs, est.learning_rate) == (DECLARED, 17, 500, 0.3)
+    ctx = _tied_context()
+    fs = cross_validate(ModelSpec(name="weka_mlp", params={"n_epochs": 20}), ctx.dataset, ctx.splits, seed=0)
+    assert fs.labels == DECLARED
+    assert (fs.oof >= 0).all()
+    fold = ctx.splits.folds[0]
+    est, pred, _, _ = fit_predict_holdout("weka_mlp", ctx.dataset, fold.train, fold.test, seed=0)
+    assert est.classes_.tolist() == list(DECLARED) and set(np.asarray(pred).tolist()) <= set(DECLARED)

@@ -78,7 +78,7 @@ def run_fit_job(job: FitJob) -> tuple[np.ndarray, float, float]:
 
 #: The workbench's own classifiers: their tie-breaks may depend on the label values, so they are
 #: fitted on the labels themselves rather than on integer codes.
-OWN_ESTIMATORS: tuple[str, ...] = ("zero_r", "one_r", "c45")
+OWN_ESTIMATORS: tuple[str, ...] = ("zero_r", "one_r", "c45", "weka_mlp")
 
 
 def model_matrix(spec: ModelSpec, dataset, features: tuple[str, ...]

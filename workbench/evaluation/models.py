@@ -29,6 +29,10 @@ estimator through ``set_params``. Defaults follow Weka where paper 001 used Weka
   rate 0.05 (on the single-wheel table, 3 folds: 0.29 CPU s per fit against 1.02 s with
   batches of 200 at 0.01, accuracy 79.28 % against 79.25 %); smaller tables train in one batch
   (:class:`~workbench.estimators.batched_mlp.BatchedMLPClassifier`).
+- ``weka_mlp``: **Weka's MultilayerPerceptron** at its defaults (``-L 0.3 -M 0.2 -N 500 -H a``: 500 epochs
+  of per-row back-propagation on [-1, 1]-normalised inputs, rows shuffled and weights drawn by
+  ``java.util.Random(seed)``; :class:`~workbench.estimators.weka_mlp.WekaMLPClassifier`), seeded by the fold
+  seed, fitted on the labels in declared class order as ``c45``; ~0.8 s per single-wheel fit (``mlp``: 0.3 s).
 - ``random_forest``: 100 trees (Weka 3.8's default), sqrt(p) candidate features per split, grown by
   oneDAL on 256 quantile bins per feature and held as a scikit-learn forest
   (:class:`~workbench.estimators.onedal_forest.OneDALRandomForestClassifier`; ~3x less CPU per fit
@@ -84,6 +88,12 @@ def _c45(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
     from workbench.estimators.c45 import C45Classifier
 
     return C45Classifier()
+
+
+def _weka_mlp(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
+    from workbench.estimators.weka_mlp import WekaMLPClassifier  # lazy: numba, only when the model is used
+
+    return WekaMLPClassifier(random_state=seed)
 
 
 def _pairwise_linear_svc(seed: int) -> BaseEstimator:
@@ -150,6 +160,7 @@ ZOO: dict[str, tuple[Callable[[int, int, int], BaseEstimator], str]] = {
         ),
         "classification",
     ),
+    "weka_mlp": (_weka_mlp, "classification"),
     "gradient_boosting": (lambda p, k, s: HistGradientBoostingClassifier(random_state=s), "classification"),
     "knn": (lambda p, k, s: _scaled(KNeighborsClassifier(n_neighbors=5)), "classification"),
     "logistic": (lambda p, k, s: _scaled(LogisticRegression(max_iter=1000)), "classification"),

@@ -91,7 +91,7 @@ def _closed_form_nb(spec: ModelSpec) -> bool:
 
 #: The workbench's own classifiers: their tie-breaks may depend on the label values, so they get
 #: the labels themselves rather than integer codes.
-_OWN_ESTIMATORS = ("zero_r", "one_r", "c45")
+_OWN_ESTIMATORS = ("zero_r", "one_r", "c45", "weka_mlp")
 
 
 class SubsetEvaluator:
