@@ -17,13 +17,15 @@ exits 0.
 3. Workbench, end to end: ``workbench -q run`` of a generated study (a temp dir) that reads the
    exported ARFF (``source: table``), 3 x 10 stratified CV (``repeated_kfold``), stages
    ``baselines`` (the six corresponding zoo models; Weka's J48 is matched by ``c45``, the C4.5
-   re-implementation, :mod:`workbench.estimators.c45`) and ``significance`` -- cold cache, first
+   re-implementation, :mod:`workbench.estimators.c45`, and its MultilayerPerceptron by ``weka_mlp``,
+   :mod:`workbench.estimators.weka_mlp`) and ``significance`` -- cold cache, first
    ``n_jobs: 1`` then ``n_jobs: 2``. Accuracy = mean fold accuracy of the significance stage's
    scores (all 30 folds).
 4. Workbench, per model: :func:`workbench.evaluation.cross_validate` of each model alone on the
    same dataset and folds, wall seconds with the serial executor and with 2 joblib workers.
-   The entropy tree the default studies use as ``j48`` (a CART stand-in) is measured here too and
-   shown beside Weka's J48 as an extra row, outside the six-model totals and the targets.
+   The entropy tree the default studies use as ``j48`` (a CART stand-in) and their ``mlp`` (Adam,
+   early stopping, mini-batches) are measured here too and shown beside Weka's J48 and
+   MultilayerPerceptron as extra rows, outside the six-model totals and the targets.
 
 5. Weka on the workbench's own folds (``--same-folds``; default every scheme but RandomForest,
    ~4 min more): ``tests/bench/weka/SameFolds.java``, compiled here with ``javac``, trains and
@@ -66,12 +68,13 @@ SCHEMES: tuple[tuple[str, tuple[str, ...], str], ...] = (
     ("J48", ("weka.classifiers.trees.J48",), "c45"),
     ("SMO", ("weka.classifiers.functions.SMO",), "svm"),
     ("RandomForest", ("weka.classifiers.trees.RandomForest", "-I", "100"), "random_forest"),
-    ("MultilayerPerceptron", ("weka.classifiers.functions.MultilayerPerceptron",), "mlp"),
+    ("MultilayerPerceptron", ("weka.classifiers.functions.MultilayerPerceptron",), "weka_mlp"),
 )
 N_FOLDS, N_REPEATS = 10, 3
 #: Zoo models measured beside a Weka scheme but outside the six-model totals: the entropy tree the
-#: default studies use as ``j48`` (a stand-in, not C4.5) against Weka's J48.
-EXTRA: tuple[tuple[str, str], ...] = (("J48", "j48"),)
+#: default studies use as ``j48`` (a stand-in, not C4.5) against Weka's J48, and their ``mlp`` (Adam
+#: with early stopping, not Weka's 500 epochs of back-propagation) against its MultilayerPerceptron.
+EXTRA: tuple[tuple[str, str], ...] = (("J48", "j48"), ("MultilayerPerceptron", "mlp"))
 
 
 def weka_missing() -> str | None:
