@@ -18,7 +18,8 @@ exits 0.
    exported ARFF (``source: table``), 3 x 10 stratified CV (``repeated_kfold``), stages
    ``baselines`` (the six corresponding zoo models; Weka's J48 is matched by ``c45``, the C4.5
    re-implementation, :mod:`workbench.estimators.c45`, and its MultilayerPerceptron by ``weka_mlp``,
-   :mod:`workbench.estimators.weka_mlp`) and ``significance`` -- cold cache, first
+   :mod:`workbench.estimators.weka_mlp`, with Weka's seed 0 on every fold as the Experimenter: see
+   :data:`SPECS`) and ``significance`` -- cold cache, first
    ``n_jobs: 1`` then ``n_jobs: 2``. Accuracy = mean fold accuracy of the significance stage's
    scores (all 30 folds).
 4. Workbench, per model: :func:`workbench.evaluation.cross_validate` of each model alone on the
@@ -71,10 +72,24 @@ SCHEMES: tuple[tuple[str, tuple[str, ...], str], ...] = (
     ("MultilayerPerceptron", ("weka.classifiers.functions.MultilayerPerceptron",), "weka_mlp"),
 )
 N_FOLDS, N_REPEATS = 10, 3
-#: Zoo models measured beside a Weka scheme but outside the six-model totals: the entropy tree the
-#: default studies use as ``j48`` (a stand-in, not C4.5) against Weka's J48, and their ``mlp`` (Adam
-#: with early stopping, not Weka's 500 epochs of back-propagation) against its MultilayerPerceptron.
-EXTRA: tuple[tuple[str, str], ...] = (("J48", "j48"), ("MultilayerPerceptron", "mlp"))
+#: Models that are not a bare zoo name: the key used above -> the model spec the workbench runs.
+#: Weka's Experimenter trains MultilayerPerceptron with its default seed ``-S 0`` on every fold, so
+#: the parity row does the same (``weka_mlp`` then builds Weka's network on identical folds: 0.00 pt
+#: on every fold); the zoo's default seeds each fold by the fold seed, shown as an extra row (one
+#: network per seed: single folds move by up to ~4 pt with the seed, their mean much less).
+SPECS: dict[str, dict] = {
+    "weka_mlp": {"name": "weka_mlp", "label": "weka_mlp", "params": {"random_state": 0}},
+    "weka_mlp_fold_seeds": {"name": "weka_mlp", "label": "weka_mlp_fold_seeds"},
+}
+#: (Weka scheme, model key, row label) measured beside a Weka scheme but outside the six-model
+#: totals: the entropy tree the default studies use as ``j48`` (a stand-in, not C4.5) against Weka's
+#: J48, their ``mlp`` (Adam with early stopping, not Weka's 500 epochs of back-propagation) and the
+#: fold-seeded ``weka_mlp`` against its MultilayerPerceptron.
+EXTRA: tuple[tuple[str, str, str], ...] = (
+    ("J48", "j48", "J48 (stand-in j48)"),
+    ("MultilayerPerceptron", "mlp", "MultilayerPerceptron (stand-in mlp)"),
+    ("MultilayerPerceptron", "weka_mlp_fold_seeds", "MultilayerPerceptron (weka_mlp, fold seeds)"),
+)
 
 
 def weka_missing() -> str | None:
@@ -152,7 +167,7 @@ def same_folds_row(weka: dict, wb_fold_pct: np.ndarray, experimenter_pct: float 
 
 
 def study_yaml(table: Path, n_jobs: int, target: str) -> str:
-    models = ", ".join(m for _, _, m in SCHEMES)
+    models = ", ".join(json.dumps(SPECS[m]) if m in SPECS else m for _, _, m in SCHEMES)
     return (f"name: weka_side_by_side\nseed: 0\n"
             f"data: {{source: table, path: {json.dumps(str(table))}, target: {target}}}\n"
             f"splits: {{protocol: repeated_kfold, n_splits: {N_FOLDS}, n_repeats: {N_REPEATS}}}\n"
@@ -209,12 +224,12 @@ def per_model_walls(table: Path, work: Path, target: str) -> dict:
     out: dict[str, dict] = {"_folds": [(f.train, f.test) for f in splits.folds]}
     with JoblibExecutor(n_jobs=2) as warm:  # start the worker pool once (loky reuses it), outside the timings
         warm.map(abs, [0, 1])
-    for model in [m for _, _, m in SCHEMES] + [m for _, m in EXTRA]:
+    for model in [m for _, _, m in SCHEMES] + [m for _, m, _ in EXTRA]:
         out[model] = {}
         for workers, executor in (("1", SerialExecutor()), ("2", JoblibExecutor(n_jobs=2))):
             with threadpool_limits(1 if workers == "1" else None):
                 t0 = time.perf_counter()
-                scores = cross_validate(model, ds, splits, executor=executor, seed=config.seed)
+                scores = cross_validate(SPECS.get(model, model), ds, splits, executor=executor, seed=config.seed)
                 out[model][workers] = time.perf_counter() - t0
             out[model]["accuracy_pct"] = 100.0 * scores.mean("accuracy")
             out[model]["fold_pct"] = 100.0 * np.asarray(scores.metrics["accuracy"], float)
@@ -280,11 +295,11 @@ def main(argv: list[str] | None = None) -> dict:
             **(same_folds_row(same[name], per_model[model]["fold_pct"], w.get("accuracy_pct"))
                if name in same else {}),
         })
-    for name, model in EXTRA:  # beside the six, not in the totals
+    for name, model, row_label in EXTRA:  # beside the six, not in the totals
         w = weka.get(name, {})
         acc = per_model[model]["accuracy_pct"]
         rows.append({
-            "model": f"{name} (stand-in {model})", "zoo": model, "extra": True,
+            "model": row_label, "zoo": model, "extra": True,
             "weka_s": None, "weka_fit_predict_s": None,
             "workbench_1core_s": per_model[model]["1"], "workbench_2workers_s": per_model[model]["2"],
             "workbench_1core_fit_predict_s": None,
