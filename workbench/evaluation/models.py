@@ -32,7 +32,7 @@ estimator through ``set_params``. Defaults follow Weka where paper 001 used Weka
 - ``weka_mlp``: **Weka's MultilayerPerceptron** at its defaults (``-L 0.3 -M 0.2 -N 500 -H a``: 500 epochs
   of per-row back-propagation on [-1, 1]-normalised inputs, rows shuffled and weights drawn by
   ``java.util.Random(seed)``; :class:`~workbench.estimators.weka_mlp.WekaMLPClassifier`), seeded by the fold
-  seed, fitted on the labels in declared class order as ``c45``; ~0.8 s per single-wheel fit (``mlp``: 0.3 s).
+  seed, fitted on the labels in declared class order as ``c45``; 0.7 CPU s per single-wheel fit (``mlp``: 0.3).
 - ``random_forest``: 100 trees (Weka 3.8's default), sqrt(p) candidate features per split, grown by
   oneDAL on 256 quantile bins per feature and held as a scikit-learn forest
   (:class:`~workbench.estimators.onedal_forest.OneDALRandomForestClassifier`; ~3x less CPU per fit
