@@ -159,7 +159,7 @@ def cross_validate_many(
 
 #: Rough relative cost of one fit by zoo name (only the submission order depends on it).
 _COST_RANK: dict[str, int] = {
-    "gpr": 9, "svm": 8, "svm_rbf": 8, "svr": 8, "krr": 8, "mlp": 7, "mlp_regressor": 7, "bp": 7, "ga_bp": 9,
+    "gpr": 9, "svm": 8, "svm_rbf": 8, "svr": 8, "krr": 8, "mlp": 7, "weka_mlp": 8, "mlp_regressor": 7, "bp": 7, "ga_bp": 9,
     "random_forest": 6, "random_forest_regressor": 6, "gradient_boosting": 6, "knn": 4, "knn_regressor": 4,
     "logistic": 3, "j48": 2, "decision_tree": 2, "tree_regressor": 2, "one_r": 2,
     "minirocket": 9, "multirocket": 9, "minirocket_features": 9, "minirocket_regressor": 9,
