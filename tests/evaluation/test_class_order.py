@@ -55,3 +55,7 @@ def test_weka_mlp_is_seeded_by_the_fold_and_fitted_on_the_declared_labels():
     fold = ctx.splits.folds[0]
     est, pred, _, _ = fit_predict_holdout("weka_mlp", ctx.dataset, fold.train, fold.test, seed=0)
     assert est.classes_.tolist() == list(DECLARED) and set(np.asarray(pred).tolist()) <= set(DECLARED)
+    from workbench.stages._subset_scoring import SubsetEvaluator
+
+    wrapper = SubsetEvaluator(ctx, ModelSpec(name="weka_mlp"), tuple(ctx.dataset.features))
+    assert set(np.asarray(wrapper.y_fit).tolist()) == set(DECLARED)  # the labels, not integer codes
