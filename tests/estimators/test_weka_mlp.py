@@ -117,11 +117,20 @@ def test_one_backprop_step_by_hand():
     assert err_h != 0
 
 
-def test_sigmoid_clamps_beyond_45():
-    w_hidden = np.array([[-50.0, 0.0], [50.0, 0.0], [0.0, 1.0]])
-    w_out = np.array([[0.0, 1.0, 0.0, 0.0]])
+def test_a_nan_output_is_reported_as_divergence():
+    X = np.array([[0.5, -1.0]])
+    assert not train(X, np.array([0]), np.array([[np.nan, 0.0, 0.0]]), np.zeros((2, 2)), 0.3, 0.2, 1, False)
+    # infinite weights alone are no divergence: the outputs saturate at 0 or 1
+    assert train(X, np.array([0]), np.array([[np.inf, 0.0, 0.0]]), np.zeros((2, 2)), 0.3, 0.2, 1, False)
+
+
+def test_sigmoid_clamps_below_minus_45():
+    """Below -45 a unit outputs exactly 0 (1 / (1 + e^50) would be 2e-22); an output weight of 1e30 shows it."""
+    w_hidden = np.array([[-50.0, 0.0], [-44.0, 0.0]])
+    w_out = np.array([[0.0, 1e30, 0.0], [0.0, 0.0, 1e30]])
     values = outputs(np.array([[0.0]]), w_hidden, w_out)
-    assert values[0, 0] == 1 / (1 + math.exp(-0.0))  # hidden 0 is exactly 0, so the output sees 0
+    assert values[0, 0] == 0.5  # the hidden unit at -50 gave exactly 0
+    assert values[0, 1] == 1.0  # at -44 it gave 1 / (1 + e^44) > 0, times 1e30: far above 45
 
 
 def test_normalisation_is_wekas():

@@ -14,8 +14,9 @@ weights and rows give the same numbers:
 
 numba compiles without fast-math, so no multiply-add is fused and no sum is reordered: the
 loops round as Java does. The row loop is sequential (each row's update feeds the next row), so
-it does not vectorise; compiled it costs ~0.1 us per row and epoch for 4 inputs, 3 hidden units
-and 3 outputs.
+it does not vectorise; compiled it costs ~0.13 us per row and epoch for 4 inputs, 3 hidden units
+and 3 outputs (0.7 CPU s for 11,300 rows x 500 epochs), mostly the chain of two ``exp`` and two
+divisions each row waits for.
 """
 
 from __future__ import annotations
@@ -60,29 +61,34 @@ def train(X: np.ndarray, codes: np.ndarray, w_hidden: np.ndarray, w_out: np.ndar
     each row. ``w_hidden`` is ``(n_hidden, n_in + 1)`` and ``w_out`` ``(n_classes, n_hidden + 1)``,
     bias first. With ``decay`` the rate of epoch ``e`` (from 1) is ``learning_rate / e``. The
     return is False as soon as an epoch's mean squared error is infinite or NaN (Weka then
-    restarts with half the learning rate, or gives up).
+    restarts with half the learning rate, or gives up). Outputs lie in [0, 1], so that error is
+    never infinite, and it is NaN exactly when some output is: the loop checks the outputs and
+    skips summing the squares.
     """
     n_rows, n_in = X.shape
     n_hidden, n_classes = w_hidden.shape[0], w_out.shape[0]
     d_hidden = np.zeros_like(w_hidden)
     d_out = np.zeros_like(w_out)
     out_hidden = np.empty(n_hidden)
-    out = np.empty(n_classes)
     err_out = np.empty(n_classes)
     err_hidden = np.empty(n_hidden)
     for epoch in range(1, n_epochs + 1):
         rate = learning_rate / epoch if decay else learning_rate
-        right = 0.0
+        diverged = False
         for r in range(n_rows):
-            x = X[r]
-            _forward(x, w_hidden, w_out, out_hidden, out)
-            squared = 0.0
+            for h in range(n_hidden):
+                v = w_hidden[h, 0]
+                for a in range(n_in):
+                    v += X[r, a] * w_hidden[h, a + 1]
+                out_hidden[h] = _sigmoid(v)
             for c in range(n_classes):
-                target = 1.0 if codes[r] == c else 0.0
-                e = target - out[c]
-                squared += e * e
-                err_out[c] = e * (out[c] * (1.0 - out[c]))
-            right += squared / n_classes
+                v = w_out[c, 0]
+                for h in range(n_hidden):
+                    v += out_hidden[h] * w_out[c, h + 1]
+                out = _sigmoid(v)
+                diverged |= math.isnan(out)
+                e = (1.0 if codes[r] == c else 0.0) - out
+                err_out[c] = e * (out * (1.0 - out))
             for h in range(n_hidden):
                 e = 0.0
                 for c in range(n_classes):
@@ -103,11 +109,10 @@ def train(X: np.ndarray, codes: np.ndarray, w_hidden: np.ndarray, w_out: np.ndar
                 w_hidden[h, 0] += change
                 d_hidden[h, 0] = change
                 for a in range(n_in):
-                    change = step * x[a] + momentum * d_hidden[h, a + 1]
+                    change = step * X[r, a] + momentum * d_hidden[h, a + 1]
                     w_hidden[h, a + 1] += change
                     d_hidden[h, a + 1] = change
-        right /= n_rows
-        if math.isinf(right) or math.isnan(right):
+        if diverged:
             return False
     return True
 
