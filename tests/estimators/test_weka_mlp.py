@@ -200,17 +200,25 @@ def test_divergence_restarts_with_half_the_rate_or_refuses(monkeypatch):
 
 
 @pytest.mark.parametrize(("param", "value", "match"), [
-    ("learning_rate", 0, "learning_rate must be a finite number > 0"),
-    ("learning_rate", float("inf"), "learning_rate must be a finite number > 0"),
-    ("momentum", 1.0, r"momentum must be a number in \[0, 1\)"),
-    ("n_epochs", 0, "n_epochs must be an integer >= 1"),
-    ("hidden", "x", "hidden must be one of"),
-    ("hidden", 0, "hidden must be one of"),
-    ("random_state", None, "random_state must be an integer"),
+    ("learning_rate", 0, "'learning_rate' parameter of WekaMLPClassifier must be a float in the range \\(0.0, inf\\)"),
+    ("learning_rate", float("inf"), "'learning_rate' parameter of WekaMLPClassifier must be a float in the range"),
+    ("momentum", 1.0, "'momentum' parameter of WekaMLPClassifier must be a float in the range \\[0.0, 1.0\\)"),
+    ("n_epochs", 0, "'n_epochs' parameter of WekaMLPClassifier must be an int in the range \\[1, inf\\)"),
+    ("hidden", "x", "'hidden' parameter of WekaMLPClassifier must be a str among"),
+    ("hidden", 0, "'hidden' parameter of WekaMLPClassifier must be a str among"),
+    ("random_state", None, "'random_state' parameter of WekaMLPClassifier must be an int"),
 ])
 def test_bad_parameters_are_named(param, value, match):
     with pytest.raises(ValueError, match=match):
         WekaMLPClassifier(**{param: value}).fit(np.zeros((4, 1)), [0, 1, 0, 1])
+
+
+def test_a_study_file_value_is_refused_before_any_fit():
+    from workbench.evaluation.models import param_problem
+
+    assert param_problem("weka_mlp", {"n_epochs": 100, "hidden": 4}) is None
+    assert "'momentum' parameter" in param_problem("weka_mlp", {"momentum": 2})
+    assert "not a parameter of WekaMLPClassifier" in param_problem("weka_mlp", {"epochs": 100})
 
 
 def test_hidden_wildcards():

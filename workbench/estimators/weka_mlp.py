@@ -41,6 +41,7 @@ from numbers import Integral, Real
 import numpy as np
 import pandas as pd
 from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
@@ -97,6 +98,19 @@ class WekaMLPClassifier(ClassifierMixin, BaseEstimator):
         ZeroR's distribution (class counts + 1, normalised), for rows whose outputs are all 0.
     """
 
+    #: Checked by ``workbench validate`` before any fit (:func:`workbench.evaluation.models.param_problem`) and in ``fit``.
+    _parameter_constraints: dict = {
+        "learning_rate": [Interval(Real, 0.0, None, closed="neither")],
+        "momentum": [Interval(Real, 0.0, 1.0, closed="left")],
+        "n_epochs": [Interval(Integral, 1, None, closed="left")],
+        "hidden": [StrOptions(set(HIDDEN_WILDCARDS)), Interval(Integral, 1, None, closed="left")],
+        "random_state": [Interval(Integral, None, None, closed="neither")],
+        "normalize_attributes": ["boolean"],
+        "decay": ["boolean"],
+        "reset": ["boolean"],
+        "class_order": [None, "array-like"],
+    }
+
     def __init__(self, learning_rate: float = 0.3, momentum: float = 0.2, n_epochs: int = 500,
                  hidden: str | int = "a", random_state: int = 0, normalize_attributes: bool = True,
                  decay: bool = False, reset: bool = True, class_order: Sequence | None = None):
@@ -111,23 +125,7 @@ class WekaMLPClassifier(ClassifierMixin, BaseEstimator):
         self.class_order = class_order
 
     def _check_params(self) -> None:
-        def number(name: str) -> bool:
-            value = getattr(self, name)
-            return isinstance(value, Real) and not isinstance(value, bool)
-
-        if not number("learning_rate") or not 0 < self.learning_rate < np.inf:
-            raise ValueError(f"learning_rate must be a finite number > 0; received {self.learning_rate!r}")
-        if not number("momentum") or not 0 <= self.momentum < 1:
-            raise ValueError(f"momentum must be a number in [0, 1); received {self.momentum!r}")
-        if not isinstance(self.n_epochs, Integral) or isinstance(self.n_epochs, bool) or self.n_epochs < 1:
-            raise ValueError(f"n_epochs must be an integer >= 1; received {self.n_epochs!r}")
-        if not isinstance(self.random_state, Integral) or isinstance(self.random_state, bool):
-            raise ValueError(f"random_state must be an integer (Weka's -S seed); received {self.random_state!r}")
-        ok_hidden = self.hidden in HIDDEN_WILDCARDS if isinstance(self.hidden, str) else (
-            isinstance(self.hidden, Integral) and not isinstance(self.hidden, bool) and self.hidden >= 1)
-        if not ok_hidden:
-            raise ValueError(f"hidden must be one of {list(HIDDEN_WILDCARDS)} or an integer >= 1; "
-                             f"received {self.hidden!r}")
+        self._validate_params()  # the interval (0, inf) also keeps out an infinite rate Weka would halve forever
 
     def _n_hidden(self, n_attributes: int, n_classes: int) -> int:
         sizes = {"a": (n_attributes + n_classes) // 2, "i": n_attributes, "o": n_classes,
