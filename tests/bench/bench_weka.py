@@ -76,7 +76,7 @@ N_FOLDS, N_REPEATS = 10, 3
 #: Weka's Experimenter trains MultilayerPerceptron with its default seed ``-S 0`` on every fold, so
 #: the parity row does the same (``weka_mlp`` then builds Weka's network on identical folds: 0.00 pt
 #: on every fold); the zoo's default seeds each fold by the fold seed, shown as an extra row (one
-#: network per seed: single folds move by up to ~4 pt with the seed, their mean much less).
+#: network per seed: single folds moved by -1.7 to +3.7 pt against seed 0, the 30-fold mean by +0.09).
 SPECS: dict[str, dict] = {
     "weka_mlp": {"name": "weka_mlp", "label": "weka_mlp", "params": {"random_state": 0}},
     "weka_mlp_fold_seeds": {"name": "weka_mlp", "label": "weka_mlp_fold_seeds"},
