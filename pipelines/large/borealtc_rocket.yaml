@@ -8,6 +8,14 @@
 # ridge head's leave-one-out choice of penalty 47.9 s with sklearn's RidgeClassifierCV (SVD of the
 # 14 k x 2,016 design), 9.6 s with the Gram-matrix RidgeLOOClassifier now used (same choice). The study
 # makes ~20 Rocket fits before the nested estimate and ~50 more inside it.
+# Measured (session 7, seed 21; protocol_comparison of this file's data and folds, run with
+#   workbench run <copy with protocol_comparison.models set> --stages protocol_comparison;
+# pooled out-of-fold accuracy, published protocol / leave-runs-out, 5 folds each):
+#   gradient boosting on the window features        94.84 % / 84.36 %
+#   window features + MiniRocket (2,016 features)   94.12 % / 82.84 %
+#   MultiRocket on the raw window (840 kernels)     93.09 % / 83.90 %  (~145-190 s per fit)
+#   MiniRocket on the raw window (2,016 features)   93.75 % (fold mean, baselines)
+# Issue #20's targets (>= 96 % pooled, >= 88 % leave-runs-out) are not reached by any of them.
 # Terrain classification on real proprioceptive logs: BorealTC (Husky A200, boreal-forest terrains;
 # LaRocque et al., "Proprioception Is All You Need", IROS 2024; dataset CC0 1.0).
 #
