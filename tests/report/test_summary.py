@@ -94,3 +94,16 @@ def test_a_study_without_an_honest_estimate_has_no_honest_figure_and_says_so(tmp
     assert honest["Honest figure"].startswith("- (not estimated")
     assert index_columns(s)[1] == "-"
     json.dumps(s)
+
+
+def test_an_interval_reaching_past_the_metric_range_is_cut_and_says_so():
+    """Rover: MAE 3.473 with a corrected-CV interval -1.243 .. 8.189 (few repetitions): an MAE is never below 0."""
+    from workbench.report.summary import _figure
+
+    fig = _figure("mae", 3.473, "path-level", (-1.243, 8.189))
+    assert fig["ci"] == [0.0, 8.189] and fig["value"] == 3.473
+    assert "lower end is cut at the range of mae (0 to inf)" in fig["protocol"]
+    acc = _figure("accuracy", 0.97, "nested", (0.93, 1.01))
+    assert acc["ci"] == [0.93, 1.0] and "upper end is cut" in acc["protocol"]
+    inside = _figure("kappa", 0.5, "nested", (0.2, 0.8))
+    assert inside == {"metric": "kappa", "value": 0.5, "protocol": "nested", "ci": [0.2, 0.8]}

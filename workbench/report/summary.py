@@ -46,10 +46,26 @@ def _num(v: Any) -> float | None:
     return f if math.isfinite(f) else None
 
 
+#: The range a metric can take: a t interval reaching past it is cut at the bound (and says so).
+METRIC_RANGE = {"accuracy": (0.0, 1.0), "balanced_accuracy": (0.0, 1.0), "macro_f1": (0.0, 1.0),
+                "kappa": (-1.0, 1.0), "weighted_kappa": (-1.0, 1.0), "mae": (0.0, math.inf),
+                "rmse": (0.0, math.inf), "r2": (-math.inf, 1.0)}
+
+
 def _figure(metric: str, value: Any, protocol: str, ci: Any = None) -> dict[str, Any]:
+    """One figure of the answer; a symmetric t interval is cut at the metric's range (an MAE above 0)."""
     out = {"metric": metric, "value": _num(value), "protocol": protocol}
     if ci is not None:
-        out["ci"] = [_num(ci[0]), _num(ci[1])]
+        lo, hi = _num(ci[0]), _num(ci[1])
+        low, high = METRIC_RANGE.get(metric, (-math.inf, math.inf))
+        cut = [name for name, bad in (("lower", lo is not None and lo < low), ("upper", hi is not None and hi > high))
+               if bad]
+        if cut:
+            lo = max(lo, low) if lo is not None else lo
+            hi = min(hi, high) if hi is not None else hi
+            out["protocol"] = (f"{protocol}; the interval's {' and '.join(cut)} end is cut at the range of "
+                               f"{metric} ({low:g} to {high:g}): the t interval is wide (few repetitions)")
+        out["ci"] = [lo, hi]
     return out
 
 
