@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.estimators._weka_tables import read_arff, single_wheel_folds, write_arff
 from tests.selection._weka_checks import golden
 from workbench.estimators.c45 import C45Classifier
 
@@ -22,23 +23,6 @@ REASON = golden.java_available()
 pytestmark = [pytest.mark.weka, pytest.mark.skipif(REASON is not None, reason=REASON or "")]
 
 J48 = "weka.classifiers.trees.J48"
-
-
-def _write_arff(path: Path, X: np.ndarray, y: np.ndarray, classes: tuple[str, ...]) -> Path:
-    header = ["@relation c45"] + [f"@attribute x{j} numeric" for j in range(X.shape[1])]
-    header += ["@attribute class {" + ",".join(classes) + "}", "@data"]
-    rows = [",".join(repr(float(v)) for v in row) + f",{label}" for row, label in zip(X, y, strict=True)]
-    path.write_text("\n".join(header + rows) + "\n")
-    return path
-
-
-def _read_arff(path: Path) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
-    lines = path.read_text().splitlines()
-    start = next(i for i, line in enumerate(lines) if line.strip().upper() == "@DATA") + 1
-    nominal = next(line for line in lines[:start] if "{" in line)
-    classes = tuple(c.strip() for c in nominal[nominal.index("{") + 1:nominal.index("}")].split(","))
-    cells = [line.split(",") for line in lines[start:] if line.strip()]
-    return np.array([[float(v) for v in c[:-1]] for c in cells]), np.array([c[-1].strip() for c in cells]), classes
 
 
 def _leaves(model: C45Classifier) -> list[str]:
@@ -88,10 +72,10 @@ def test_generated_tables_match_weka_row_by_row(tmp_path):
     for seed, n, decimals in GENERATED:
         X, y = _generated(seed, n, decimals)
         cut = int(0.7 * n)
-        train = _write_arff(tmp_path / f"train{seed}.arff", X[:cut], y[:cut], ("a", "b", "c"))
-        test = _write_arff(tmp_path / f"test{seed}.arff", X[cut:], y[cut:], ("a", "b", "c"))
-        Xtr, ytr, classes = _read_arff(train)
-        Xte, _, _ = _read_arff(test)
+        train = write_arff(tmp_path / f"train{seed}.arff", X[:cut], y[:cut], ("a", "b", "c"))
+        test = write_arff(tmp_path / f"test{seed}.arff", X[cut:], y[cut:], ("a", "b", "c"))
+        Xtr, ytr, classes = read_arff(train)
+        Xte, _, _ = read_arff(test)
         model = C45Classifier(class_order=classes).fit(Xtr, ytr)
         ours.append((list(model.predict(Xte)), model.tree_size_, model.n_leaves_, _leaves(model)))
         cases.append((train, test))
@@ -107,21 +91,11 @@ def test_generated_tables_match_weka_row_by_row(tmp_path):
 @pytest.mark.slow
 def test_single_wheel_folds_match_weka(tmp_path):
     """3 folds (10-fold stratified, seed 0) of the default single-wheel table: 11.3k training rows."""
-    from sklearn.model_selection import StratifiedKFold
-
-    from workbench.data.export import export_dataset
-    from workbench.data.sources import load_dataset
-    from workbench.study import load_study
-
-    root = Path(__file__).resolve().parents[2]
-    ds = load_dataset(load_study(root / "pipelines" / "single_wheel_slip.yaml"))
-    table = export_dataset(ds, tmp_path / "single_wheel.arff", include_group=False, relation="single_wheel_slip")
-    X, y, classes = _read_arff(table)
-    folds = list(StratifiedKFold(n_splits=10, shuffle=True, random_state=0).split(X, y))[:3]
+    X, y, classes, folds = single_wheel_folds(tmp_path, 3)
     cases, ours = [], []
     for k, (tr, te) in enumerate(folds):
-        cases.append((_write_arff(tmp_path / f"tr{k}.arff", X[tr], y[tr], classes),
-                      _write_arff(tmp_path / f"te{k}.arff", X[te], y[te], classes)))
+        cases.append((write_arff(tmp_path / f"tr{k}.arff", X[tr], y[tr], classes),
+                      write_arff(tmp_path / f"te{k}.arff", X[te], y[te], classes)))
         model = C45Classifier(class_order=classes).fit(X[tr], y[tr])
         ours.append((model.predict(X[te]), model.tree_size_, model.n_leaves_, _leaves(model)))
     weka = _weka_j48(cases)

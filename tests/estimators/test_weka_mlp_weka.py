@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.estimators._weka_tables import read_arff, single_wheel_folds, write_arff
 from tests.selection._weka_checks import golden
 from workbench.estimators.weka_mlp import WekaMLPClassifier
 
@@ -31,23 +32,6 @@ pytestmark = [pytest.mark.weka, pytest.mark.skipif(REASON is not None, reason=RE
 MLP = "weka.classifiers.functions.MultilayerPerceptron"
 _NODE = re.compile(r"Sigmoid Node (\d+)\n\s+Inputs\s+Weights\n((?:[ \t]+(?:Threshold|Attrib \S+|Node \d+)[ \t]+\S+\n)+)")
 _PREDICTION = re.compile(r"^\s*\d+\s+\d+:\S+\s+\d+:(\S+)\s+\+?\s*(\S+)\s*$", re.M)
-
-
-def _write_arff(path: Path, X: np.ndarray, y: np.ndarray, classes: tuple[str, ...]) -> Path:
-    header = ["@relation mlp"] + [f"@attribute x{j} numeric" for j in range(X.shape[1])]
-    header += ["@attribute class {" + ",".join(classes) + "}", "@data"]
-    rows = [",".join(repr(float(v)) for v in row) + f",{label}" for row, label in zip(X, y, strict=True)]
-    path.write_text("\n".join(header + rows) + "\n")
-    return path
-
-
-def _read_arff(path: Path) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
-    lines = path.read_text().splitlines()
-    start = next(i for i, line in enumerate(lines) if line.strip().upper() == "@DATA") + 1
-    nominal = next(line for line in lines[:start] if "{" in line)
-    classes = tuple(c.strip() for c in nominal[nominal.index("{") + 1:nominal.index("}")].split(","))
-    cells = [line.split(",") for line in lines[start:] if line.strip()]
-    return np.array([[float(v) for v in c[:-1]] for c in cells]), np.array([c[-1].strip() for c in cells]), classes
 
 
 def _weka(cases: list[tuple[Path, Path, tuple[str, ...]]], *, weights: bool = True) -> list[dict]:
@@ -112,10 +96,10 @@ def test_generated_tables_match_weka_weight_by_weight(tmp_path):
         X, code = _generated(seed, n, p)
         y = np.array(names)[code]
         cut = int(0.7 * n)
-        train = _write_arff(tmp_path / f"train{seed}.arff", X[:cut], y[:cut], names)
-        test = _write_arff(tmp_path / f"test{seed}.arff", X[cut:], y[cut:], names)
-        Xtr, ytr, classes = _read_arff(train)
-        Xte, _, _ = _read_arff(test)
+        train = write_arff(tmp_path / f"train{seed}.arff", X[:cut], y[:cut], names)
+        test = write_arff(tmp_path / f"test{seed}.arff", X[cut:], y[cut:], names)
+        Xtr, ytr, classes = read_arff(train)
+        Xte, _, _ = read_arff(test)
         model = _model_for(options, classes).fit(Xtr, ytr)
         ours.append((model, Xte))
         cases.append((train, test, options))
@@ -135,8 +119,8 @@ def test_one_epoch_is_bit_for_bit_where_exp_agrees(tmp_path):
     """One epoch on 20 rows: the only rounding that can differ is exp's, so nearly every weight is equal."""
     X, code = _generated(5, 20, 2)
     y = np.array(["a", "b", "c"])[code]
-    train = _write_arff(tmp_path / "train.arff", X, y, ("a", "b", "c"))
-    Xtr, ytr, classes = _read_arff(train)
+    train = write_arff(tmp_path / "train.arff", X, y, ("a", "b", "c"))
+    Xtr, ytr, classes = read_arff(train)
     (theirs,) = _weka([(train, train, ("-N", "1"))])
     mine = _ours_by_node(WekaMLPClassifier(n_epochs=1, class_order=classes).fit(Xtr, ytr))
     flat_mine = np.concatenate([mine[k] for k in sorted(mine)])
@@ -148,21 +132,11 @@ def test_one_epoch_is_bit_for_bit_where_exp_agrees(tmp_path):
 @pytest.mark.slow
 def test_single_wheel_folds_match_weka(tmp_path):
     """2 folds (10-fold stratified, seed 0) of the default single-wheel table: 11.3k training rows, 500 epochs."""
-    from sklearn.model_selection import StratifiedKFold
-
-    from workbench.data.export import export_dataset
-    from workbench.data.sources import load_dataset
-    from workbench.study import load_study
-
-    root = Path(__file__).resolve().parents[2]
-    ds = load_dataset(load_study(root / "pipelines" / "single_wheel_slip.yaml"))
-    table = export_dataset(ds, tmp_path / "single_wheel.arff", include_group=False, relation="single_wheel_slip")
-    X, y, classes = _read_arff(table)
-    folds = list(StratifiedKFold(n_splits=10, shuffle=True, random_state=0).split(X, y))[:2]
+    X, y, classes, folds = single_wheel_folds(tmp_path, 2)
     cases, ours = [], []
     for k, (tr, te) in enumerate(folds):
-        cases.append((_write_arff(tmp_path / f"tr{k}.arff", X[tr], y[tr], classes),
-                      _write_arff(tmp_path / f"te{k}.arff", X[te], y[te], classes), ()))
+        cases.append((write_arff(tmp_path / f"tr{k}.arff", X[tr], y[tr], classes),
+                      write_arff(tmp_path / f"te{k}.arff", X[te], y[te], classes), ()))
         ours.append(WekaMLPClassifier(class_order=classes).fit(X[tr], y[tr]))
     weka = _weka(cases)
     for (_, te), model, theirs in zip(folds, ours, weka, strict=True):

@@ -24,7 +24,6 @@ from collections.abc import Sequence
 from numbers import Integral, Real
 
 import numpy as np
-import pandas as pd
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
@@ -32,6 +31,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from workbench.estimators._classes import encode_classes
 from workbench.estimators.c45_split import SMALL, goes_left
 from workbench.estimators.c45_tree import GrowSettings, Node, collapse, count_nodes, grow, prune
+from workbench.estimators.numeric_input import refuse_non_numeric
 
 
 class C45Classifier(ClassifierMixin, BaseEstimator):
@@ -90,7 +90,7 @@ class C45Classifier(ClassifierMixin, BaseEstimator):
     def fit(self, X, y):
         """Grow, collapse and prune the tree on ``X`` (numeric, no NaN) and ``y``."""
         self._check_params()
-        _refuse_non_numeric(X)
+        refuse_non_numeric(X, "C45Classifier")
         X, y = validate_data(self, X, y, dtype=np.float64, ensure_all_finite="allow-nan")
         _refuse_nan(X, self)
         check_classification_targets(y)
@@ -138,7 +138,7 @@ class C45Classifier(ClassifierMixin, BaseEstimator):
     def apply(self, X) -> np.ndarray:
         """Index (into :attr:`feature_` ...) of the leaf each row of ``X`` reaches."""
         check_is_fitted(self)
-        _refuse_non_numeric(X)
+        refuse_non_numeric(X, "C45Classifier")
         X = validate_data(self, X, reset=False, dtype=np.float64, ensure_all_finite="allow-nan")
         _refuse_nan(X, self)
         node = np.zeros(len(X), dtype=np.intp)
@@ -171,16 +171,6 @@ class C45Classifier(ClassifierMixin, BaseEstimator):
         tags = super().__sklearn_tags__()
         tags.input_tags.allow_nan = False
         return tags
-
-
-def _refuse_non_numeric(X) -> None:
-    """A pandas column that is not numeric is refused by name (C4.5 here is numeric-only)."""
-    dtypes = getattr(X, "dtypes", None)
-    if dtypes is None or not hasattr(dtypes, "items"):
-        return
-    for name, dtype in dtypes.items():
-        if not (pd.api.types.is_numeric_dtype(dtype) or pd.api.types.is_bool_dtype(dtype)):
-            raise ValueError(f"C45Classifier takes numeric features only; column {name!r} has dtype {dtype}")
 
 
 def _refuse_nan(X: np.ndarray, estimator: C45Classifier) -> None:

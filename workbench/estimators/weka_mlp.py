@@ -39,7 +39,6 @@ from collections.abc import Sequence
 from numbers import Integral, Real
 
 import numpy as np
-import pandas as pd
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.multiclass import check_classification_targets
@@ -47,6 +46,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from workbench.estimators._classes import encode_classes
 from workbench.estimators.java_random import JavaRandom
+from workbench.estimators.numeric_input import refuse_non_numeric
 from workbench.estimators.weka_mlp_kernel import outputs, train
 
 #: Weka's wildcards for the hidden layer size (``-H``).
@@ -135,7 +135,7 @@ class WekaMLPClassifier(ClassifierMixin, BaseEstimator):
     def fit(self, X, y):
         """Shuffle, normalise, initialise and train the network on ``X`` (numeric) and ``y``."""
         self._check_params()
-        _refuse_non_numeric(X)
+        refuse_non_numeric(X, "WekaMLPClassifier")
         X, y = validate_data(self, X, y, dtype=np.float64, ensure_all_finite="allow-nan")
         check_classification_targets(y)
         self.classes_, codes = encode_classes(y, self.class_order)
@@ -181,7 +181,7 @@ class WekaMLPClassifier(ClassifierMixin, BaseEstimator):
     def output_values(self, X) -> np.ndarray:
         """The output units' values (each in [0, 1]) for each row, before the normalisation to a distribution."""
         check_is_fitted(self)
-        _refuse_non_numeric(X)
+        refuse_non_numeric(X, "WekaMLPClassifier")
         X = validate_data(self, X, reset=False, dtype=np.float64, ensure_all_finite="allow-nan")
         return outputs(self._normalised(X), self.hidden_weights_, self.output_weights_)
 
@@ -226,16 +226,6 @@ def _initial_weights(random: JavaRandom, n_in: int, n_hidden: int, n_classes: in
         for c in range(n_classes):
             w_out[c, h + 1] = draw()
     return w_hidden, w_out
-
-
-def _refuse_non_numeric(X) -> None:
-    """A pandas column that is not numeric is refused by name (Weka would binarise a nominal one)."""
-    dtypes = getattr(X, "dtypes", None)
-    if dtypes is None or not hasattr(dtypes, "items"):
-        return
-    for name, dtype in dtypes.items():
-        if not (pd.api.types.is_numeric_dtype(dtype) or pd.api.types.is_bool_dtype(dtype)):
-            raise ValueError(f"WekaMLPClassifier takes numeric features only; column {name!r} has dtype {dtype}")
 
 
 __all__ = ["HIDDEN_WILDCARDS", "WekaMLPClassifier"]
