@@ -196,3 +196,21 @@ def test_too_few_runs_for_the_default_folds_lower_them_but_never_an_explicit_set
     assert _fit_to_groups(explicit, three, splits, before=True).outer_folds == 5
     assert _fit_to_groups(explicit, groups, splits, folds=folds).inner_splits == 5
     assert _fit_to_groups(NestedEstimateParams(), None, splits) == NestedEstimateParams()
+
+
+def test_a_zero_width_fold_interval_falls_back_to_the_wilson_interval_of_the_pooled_rows():
+    """3 perfect outer folds of 20 rows: t interval [1, 1]; Wilson for 60/60 at 95 %: n / (n + z^2) = 0.93983."""
+    from types import SimpleNamespace
+
+    from workbench.stages._nested_steps import _interval, _pooled_floor
+
+    folds = [SimpleNamespace(confusion=np.diag([10, 10])) for _ in range(3)]
+    ci = _interval([1.0, 1.0, 1.0], 0.95, "accuracy")
+    assert (ci.low, ci.high) == (1.0, 1.0)
+    floor = _pooled_floor(folds, ci, 0.95)
+    z2 = 1.959963984540054 ** 2
+    assert floor.low == pytest.approx(60 / (60 + z2), abs=1e-12) and floor.high == 1.0 and floor.estimate == 1.0
+    assert floor.n == 60 and "Wilson" in floor.method
+    varied = _interval([0.9, 1.0, 0.95], 0.95, "accuracy")
+    assert _pooled_floor(folds, varied, 0.95) is None                      # an interval with width is kept
+    assert _pooled_floor([SimpleNamespace(confusion=None)] * 3, ci, 0.95) is None

@@ -161,6 +161,26 @@ def _interval(values: list[float], level: float, metric: str) -> Interval:
     return ci
 
 
+def _pooled_floor(folds, ci: Interval | None, level: float) -> Interval | None:
+    """The Wilson interval of the pooled outer test rows when the t interval over the folds has zero width.
+
+    Every fold scoring the same accuracy (typically 1.0) gives a sample variance of 0 and a t interval
+    ``[m, m]``; the pooled rows still bound it: ``wilson_interval(sum correct, sum rows)``. None when the
+    t interval has width or the folds carry no confusion matrix.
+    """
+    if ci is None or not (math.isfinite(ci.low) and math.isfinite(ci.high)) or ci.high > ci.low or ci.n < 2:
+        return None
+    if any(f.confusion is None for f in folds):
+        return None
+    pooled = np.sum([np.asarray(f.confusion, float) for f in folds], axis=0)
+    n = int(round(pooled.sum()))
+    if n == 0:
+        return None
+    w = wilson_interval(int(round(np.trace(pooled))), n, level)
+    return Interval(ci.estimate, min(ci.low, w.low), max(ci.high, w.high), level,
+                    f"Wilson over {n} pooled outer test rows (the folds' t interval has zero width)", n)
+
+
 def _protocol_text(ctx, params, grouped: bool, group: str | None, inner: tuple[int, int],
                    chain: tuple[str, ...]) -> str:
     cfg = ctx.config.splits
@@ -238,6 +258,9 @@ def assemble(ctx, params, folds, *, grouped: bool, group: str | None, chain: tup
     higher = HIGHER_IS_BETTER[metrics[0]]
     sign = 1.0 if higher else -1.0
     estimates = {m: _interval([f.metrics.get(m, math.nan) for f in folds], params.level, m) for m in metrics}
+    floor = _pooled_floor(folds, estimates.get("accuracy"), params.level)
+    if floor is not None:
+        estimates["accuracy"] = floor
     optimistic = _means(decision.fold_scores, metrics)
     paper = {p.step: p for p in step_picks({"wrapper_selection": wrapper, "tuning": tuning, "decision": decision}, ds)}
     steps = gap_table(pd.concat([f.steps for f in folds], ignore_index=True), paper, metrics, sign)
@@ -246,6 +269,10 @@ def assemble(ctx, params, folds, *, grouped: bool, group: str | None, chain: tup
         notes.append(f"The inner decision rests on {inner[0] * inner[1]} paired results (< 10): with so little power "
                      "'not significantly worse than the best' holds for most models, so the outer folds may choose a "
                      "simpler model than the study does (see the choices above).")
+    if floor is not None:
+        notes.append(f"Every outer fold scored accuracy {floor.estimate:.3f}: the t interval over the folds has zero "
+                     f"width, which would claim certainty; the interval shown is the Wilson interval of the "
+                     f"{floor.n} pooled outer test rows.")
     if cached:
         notes.append(f"{cached} of {len(folds)} outer folds were loaded from the cache (an earlier, interrupted or "
                      "identical run).")
