@@ -19,15 +19,20 @@ def _table():
     return training_table().iloc[::7].reset_index(drop=True)
 
 
-def test_round_trip_classifier_equals_in_process(tmp_path):
-    est = fitted("j48")
-    model = load_model(export(tmp_path, "j48"))
+def _same_predictions(model, est):
+    """The loaded model's classes and probabilities on the table equal the in-process estimator's; its output."""
     X = _table()[list(FEATURES)].to_numpy()
     out = model.predict_table(_table())
     assert (out["class"].to_numpy() == est.predict(X)).all()
     proba = est.predict_proba(X)
     for j, c in enumerate(est.classes_):
         np.testing.assert_array_equal(out[f"p_{c}"].to_numpy(), proba[:, j])
+    return out
+
+
+def test_round_trip_classifier_equals_in_process(tmp_path):
+    est = fitted("j48")
+    out = _same_predictions(load_model(export(tmp_path, "j48")), est)
     assert "slip_estimate" not in out
     assert list(out.columns[:2]) == ["run", "t"]
 
@@ -37,13 +42,7 @@ def test_round_trip_weka_mlp_through_the_allow_list(tmp_path):
     est = fitted("weka_mlp")
     path = export(tmp_path, "weka_mlp")
     assert read_manifest(path)["trusted_types"] == ["workbench.estimators.weka_mlp.WekaMLPClassifier"]
-    model = load_model(path)
-    X = _table()[list(FEATURES)].to_numpy()
-    out = model.predict_table(_table())
-    assert (out["class"].to_numpy() == est.predict(X)).all()
-    proba = est.predict_proba(X)
-    for j, c in enumerate(est.classes_):
-        np.testing.assert_array_equal(out[f"p_{c}"].to_numpy(), proba[:, j])
+    _same_predictions(load_model(path), est)
     assert list(est.classes_) == list(CLASSES)  # declared order, not sorted
 
 
