@@ -39,3 +39,13 @@ def test_t_interval_single_value_is_nan_and_bad_input_named():
         t_interval([0.5, float("nan")])
     with pytest.raises(UserError, match="level"):
         t_interval([0.5, 0.6], level=1.0)
+
+
+def test_range_cut_cuts_only_past_the_metric_range():
+    from workbench.stats.intervals import range_cut
+
+    assert range_cut(-1.243, 8.189, "mae") == (0.0, 8.189, ("lower",))
+    assert range_cut(0.93, 1.01, "accuracy") == (0.93, 1.0, ("upper",))
+    assert range_cut(-1.2, 1.3, "kappa") == (-1.0, 1.0, ("lower", "upper"))
+    assert range_cut(0.2, 0.8, "kappa") == (0.2, 0.8, ())
+    assert range_cut(-5.0, 5.0, "not_a_metric") == (-5.0, 5.0, ())

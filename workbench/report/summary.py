@@ -33,7 +33,8 @@ import pandas as pd
 from workbench.report import misleading
 from workbench.report.model import ReportContext, Section, Table, Text
 from workbench.stats import HIGHER_IS_BETTER
-from workbench.stats.intervals import corrected_cv_interval, t_interval, wilson_interval
+from workbench.stats.intervals import corrected_cv_interval, range_cut, t_interval, wilson_interval
+from workbench.stats.metrics import METRIC_RANGE
 
 _PAPER_ROWS = {"j48": "tree_accuracy_pct", "mlp": "mlp_accuracy_pct", "one_r": "oner_accuracy_pct"}
 
@@ -46,25 +47,17 @@ def _num(v: Any) -> float | None:
     return f if math.isfinite(f) else None
 
 
-#: The range a metric can take: a t interval reaching past it is cut at the bound (and says so).
-METRIC_RANGE = {"accuracy": (0.0, 1.0), "balanced_accuracy": (0.0, 1.0), "macro_f1": (0.0, 1.0),
-                "kappa": (-1.0, 1.0), "weighted_kappa": (-1.0, 1.0), "mae": (0.0, math.inf),
-                "rmse": (0.0, math.inf), "r2": (-math.inf, 1.0)}
-
-
 def _figure(metric: str, value: Any, protocol: str, ci: Any = None) -> dict[str, Any]:
-    """One figure of the answer; a symmetric t interval is cut at the metric's range (an MAE above 0)."""
+    """One figure of the answer; an interval past the metric's range is cut at the bound (an MAE above 0)."""
     out = {"metric": metric, "value": _num(value), "protocol": protocol}
     if ci is not None:
         lo, hi = _num(ci[0]), _num(ci[1])
-        low, high = METRIC_RANGE.get(metric, (-math.inf, math.inf))
-        cut = [name for name, bad in (("lower", lo is not None and lo < low), ("upper", hi is not None and hi > high))
-               if bad]
-        if cut:
-            lo = max(lo, low) if lo is not None else lo
-            hi = min(hi, high) if hi is not None else hi
-            out["protocol"] = (f"{protocol}; the interval's {' and '.join(cut)} end is cut at the range of "
-                               f"{metric} ({low:g} to {high:g}): the t interval is wide (few repetitions)")
+        if lo is not None and hi is not None:
+            lo, hi, cut = range_cut(lo, hi, metric)
+            if cut:
+                low, high = METRIC_RANGE[metric]
+                out["protocol"] = (f"{protocol}; the interval's {' and '.join(cut)} end is cut at the range of "
+                                   f"{metric} ({low:g} to {high:g}): the t interval is wide (few repetitions)")
         out["ci"] = [lo, hi]
     return out
 

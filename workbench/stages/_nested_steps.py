@@ -22,7 +22,8 @@ from workbench.data.splits import make_splits
 from workbench.evaluation import FoldScores, ModelSpec, fit_predict_holdout
 from workbench.stages.significance import holdout_seed
 from workbench.stats import HIGHER_IS_BETTER, classification_scores
-from workbench.stats.intervals import Interval, t_interval, wilson_interval
+from workbench.stats.intervals import Interval, range_cut, t_interval, wilson_interval
+from workbench.stats.metrics import METRIC_RANGE
 
 CLASSIFICATION_METRICS = ("accuracy", "kappa")
 REGRESSION_METRICS = ("mae", "rmse")
@@ -145,20 +146,16 @@ def step_picks(results: dict[str, Any], dataset: Any) -> list[StepPick]:
     return picks
 
 
-#: Range of the bounded metrics; their t intervals are clipped to it.
-BOUNDS = {"accuracy": (0.0, 1.0), "kappa": (-1.0, 1.0)}
-
-
 def _interval(values: list[float], level: float, metric: str) -> Interval:
     x = np.asarray([v for v in values if np.isfinite(v)], float)
     if x.size == 0:
         return Interval(math.nan, math.nan, math.nan, level, "t over outer folds", 0)
     ci = t_interval(x, level)
-    if metric in BOUNDS and x.size > 1:
-        lo, hi = BOUNDS[metric]
-        ci = Interval(ci.estimate, max(ci.low, lo), min(ci.high, hi), level,
-                      f"{ci.method}, clipped to [{lo:g}, {hi:g}]", ci.n)
-    return ci
+    low, high, cut = range_cut(ci.low, ci.high, metric)
+    if x.size < 2 or not cut:
+        return ci
+    bounds = METRIC_RANGE[metric]
+    return Interval(ci.estimate, low, high, level, f"{ci.method}, clipped to [{bounds[0]:g}, {bounds[1]:g}]", ci.n)
 
 
 def _pooled_floor(folds, ci: Interval | None, level: float) -> Interval | None:

@@ -39,6 +39,7 @@ from scipy import stats
 from statsmodels.stats.proportion import proportion_confint
 
 from workbench.errors import UserError
+from workbench.stats.metrics import METRIC_RANGE
 
 
 @dataclass(frozen=True)
@@ -89,6 +90,17 @@ def _t_half_width(x: np.ndarray, variance_factor: float, level: float) -> float:
         return math.nan
     s2 = float(np.var(x, ddof=1))
     return float(stats.t.ppf(0.5 + level / 2.0, n - 1) * math.sqrt(variance_factor * s2))
+
+
+def range_cut(low: float, high: float, metric: str) -> tuple[float, float, tuple[str, ...]]:
+    """``(low, high)`` cut at ``metric``'s range (:data:`~workbench.stats.metrics.METRIC_RANGE`), and the ends cut.
+
+    A symmetric t interval of a bounded score can reach past its bound (an MAE below 0, an accuracy
+    above 1) when the scores are few and spread; the cut ends are named (``("lower",)``, ...).
+    """
+    lo, hi = METRIC_RANGE.get(metric, (-math.inf, math.inf))
+    cut = tuple(name for name, bad in (("lower", low < lo), ("upper", high > hi)) if bad)
+    return max(low, lo), min(high, hi), cut
 
 
 def corrected_cv_interval(scores: ArrayLike, test_train_ratio: float, level: float = 0.95) -> Interval:

@@ -42,6 +42,20 @@ HIGHER_IS_BETTER: dict[str, bool] = {
     "r2": True,
 }
 
+#: The range every score key can take; an interval reaching past it is cut at the bound
+#: (:func:`workbench.stats.intervals.within_range`).
+METRIC_RANGE: dict[str, tuple[float, float]] = {
+    "accuracy": (0.0, 1.0),
+    "balanced_accuracy": (0.0, 1.0),
+    "macro_f1": (0.0, 1.0),
+    "kappa": (-1.0, 1.0),
+    "weighted_kappa": (-1.0, 1.0),
+    "quadratic_weighted_kappa": (-1.0, 1.0),
+    "mae": (0.0, math.inf),
+    "rmse": (0.0, math.inf),
+    "r2": (-math.inf, 1.0),
+}
+
 KappaWeights = Literal["none", "linear", "quadratic"]
 
 #: The workbench's rule for a fold on which kappa is undefined. Kappa's denominator
