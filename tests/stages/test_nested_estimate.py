@@ -178,24 +178,30 @@ def test_two_steps_picking_the_same_model_and_features_share_one_outer_refit(tmp
 
 def test_too_few_runs_for_the_default_folds_lower_them_but_never_an_explicit_setting():
     from workbench.data.splits import outer_folds
-    from workbench.stages.nested_estimate import NestedEstimateParams, _fit_to_groups, inner_protocol
+    from workbench.stages.nested_estimate import (
+        NestedEstimateParams,
+        _inner_for_runs,
+        _outer_for_runs,
+        inner_protocol,
+    )
 
     splits = _config(SMALL, splits={"protocol": "group_kfold", "group": "run", "n_splits": 5}).splits
     y = np.tile(["a", "b"], 30)
     groups = np.repeat(np.arange(6), 10)          # 6 runs of 10 rows
-    p = _fit_to_groups(NestedEstimateParams(), groups, splits, before=True)
+    p = _outer_for_runs(NestedEstimateParams(), groups)
     assert p.outer_folds == 5                      # 6 runs: 5 outer folds are possible
     folds, _ = outer_folds(y, groups, p.outer_folds, seed=0, task="classification")
     fewest = min(len(np.unique(groups[f.train])) for f in folds)
     assert fewest == 4                             # a fold of 2 runs leaves 4 for the inner folds
-    p = _fit_to_groups(p, groups, splits, folds=folds)
+    p = _inner_for_runs(p, groups, splits, folds)
     assert inner_protocol(splits, p)[0] == 4
     three = np.repeat(np.arange(3), 20)
-    assert _fit_to_groups(NestedEstimateParams(), three, splits, before=True).outer_folds == 3
+    assert _outer_for_runs(NestedEstimateParams(), three).outer_folds == 3
     explicit = NestedEstimateParams(outer_folds=5, inner_splits=5)
-    assert _fit_to_groups(explicit, three, splits, before=True).outer_folds == 5
-    assert _fit_to_groups(explicit, groups, splits, folds=folds).inner_splits == 5
-    assert _fit_to_groups(NestedEstimateParams(), None, splits) == NestedEstimateParams()
+    assert _outer_for_runs(explicit, three).outer_folds == 5
+    assert _inner_for_runs(explicit, groups, splits, folds).inner_splits == 5
+    assert _outer_for_runs(NestedEstimateParams(), None) == NestedEstimateParams()
+    assert _inner_for_runs(NestedEstimateParams(), None, splits, folds) == NestedEstimateParams()
 
 
 def test_a_zero_width_fold_interval_falls_back_to_the_wilson_interval_of_the_pooled_rows():

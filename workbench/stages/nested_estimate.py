@@ -251,24 +251,25 @@ def _outer_groups(ctx, params: NestedEstimateParams) -> tuple[np.ndarray | None,
     return ds.frame[name].to_numpy(), name
 
 
-def _fit_to_groups(params: NestedEstimateParams, groups: np.ndarray | None, splits_config: Any, *,
-                   before: bool = False, folds: list[Fold] | None = None) -> NestedEstimateParams:
-    """Fewer outer or inner folds when the runs are too few for the defaults (never an explicit setting).
+def _outer_for_runs(params: NestedEstimateParams, groups: np.ndarray | None) -> NestedEstimateParams:
+    """At most one outer fold per run when the default 5 is more than the runs (never an explicit setting)."""
+    n = len(np.unique(groups)) if groups is not None else 0
+    if "outer_folds" not in params.model_fields_set and 2 <= n < params.outer_folds:
+        return params.model_copy(update={"outer_folds": n})
+    return params
 
-    Before the outer folds: at most one outer fold per run. After: the default inner k (the study's,
-    at most 5) is lowered to the fewest runs any outer training part holds; the protocol text then
-    states the k used. A table of 6 runs thus gets 5 outer folds of whole runs and 4-fold inner CV.
+
+def _inner_for_runs(params: NestedEstimateParams, groups: np.ndarray | None, splits_config: Any,
+                    folds: list[Fold]) -> NestedEstimateParams:
+    """The default inner k (the study's, at most 5) lowered to the fewest runs an outer training part holds.
+
+    A table of 6 runs thus gets 5 outer folds of whole runs and 4-fold inner CV; the protocol text
+    states the k used. An explicit ``inner_splits`` is never changed.
     """
-    if groups is None:
+    if groups is None or params.inner_splits is not None:
         return params
-    if before:
-        n = len(np.unique(groups))
-        if "outer_folds" not in params.model_fields_set and 2 <= n < params.outer_folds:
-            return params.model_copy(update={"outer_folds": n})
-        return params
-    fewest = min(len(np.unique(groups[f.train])) for f in folds or ())
-    k, _ = inner_protocol(splits_config, params)
-    if params.inner_splits is None and 2 <= fewest < k:
+    fewest = min(len(np.unique(groups[f.train])) for f in folds)
+    if 2 <= fewest < inner_protocol(splits_config, params)[0]:
         return params.model_copy(update={"inner_splits": fewest})
     return params
 
@@ -282,10 +283,10 @@ def nested_estimate(ctx: StageContext, params: NestedEstimateParams, *, decision
     if "decision" not in chain:  # pragma: no cover - decision is a required input
         raise ConfigError("stages.nested_estimate needs the decision stage")
     groups, group = _outer_groups(ctx, params)
-    params = _fit_to_groups(params, groups, ctx.config.splits, before=True)
+    params = _outer_for_runs(params, groups)
     folds, grouped = outer_folds(ds.y, groups, params.outer_folds, seed=ctx.seed_for("nested", "outer") % (2**31),
                                  task=ds.task, group=group or "run")
-    params = _fit_to_groups(params, groups, ctx.config.splits, folds=folds)
+    params = _inner_for_runs(params, groups, ctx.config.splits, folds)
     stage_params = {n: _lighter(n, ctx.config.stages[n], params) for n in chain}
     store = ResultStore(ctx.workdir / "cache")
     base = {"stage": "nested_estimate.fold", "version": VERSION, "params": params, "data": ds.fingerprint,
