@@ -21,10 +21,12 @@ from workbench.study import load_study
 
 ROOT = Path(__file__).resolve().parents[2]
 #: The zoo models skl2onnx cannot convert: the workbench's own estimators, and kernel ridge.
-OWN = {"zero_r", "one_r", "c45", "weka_mlp", "bp", "ga_bp"}
-#: skl2onnx has no converter for these: kernel ridge and the regression baselines
-#: (scikit-learn's DummyRegressor, mean and median); each is refused with the model's name.
-NO_CONVERTER = {"krr", "zero_r_regressor", "median_regressor"}
+#: ``krr`` is the workbench's KernelRidge (scikit-learn's with a mixed-precision solve, for which
+#: skl2onnx has no converter either).
+OWN = {"zero_r", "one_r", "c45", "weka_mlp", "bp", "ga_bp", "krr"}
+#: skl2onnx has no converter for these: the regression baselines (scikit-learn's DummyRegressor,
+#: mean and median); each is refused with the model's name.
+NO_CONVERTER = {"zero_r_regressor", "median_regressor"}
 #: Every other zoo model must convert and reproduce scikit-learn.
 #: Raw-window (Rocket) models read a window tensor, not these feature tables; their refusal is
 #: tested in tests/deploy/test_window_model.py.

@@ -6,6 +6,7 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Matern, WhiteKernel
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
+import workbench.estimators.gpr as gpr_module
 from workbench.estimators.gpr import FastGPRegressor, _se_white_objective, default_kernel, kd_tree_blocks
 
 
@@ -114,11 +115,17 @@ def test_blocks_recover_full_data_hyperparameters_better_than_the_subsample():
     assert full.log_marginal_likelihood(blk.kernel_.theta) > full.log_marginal_likelihood(sub.kernel_.theta) + 10
 
 
-def test_posterior_matches_closed_form_with_fixed_kernel():
+@pytest.mark.parametrize("precision", ["float64", "float32"])
+def test_posterior_matches_closed_form_with_fixed_kernel(precision, monkeypatch):
     # Hand-written R&W eqs. 2.25-2.26 with the kernel fixed (bounds collapsed -> nothing to optimise).
+    # This kernel allows a float32 factor ((4 + 0.3) / 0.3 * eps_32 = 1.7e-6 <= 3e-6): the mean is
+    # refined to float64, the standard deviation is float32's (spd_solve: within ~1e-5 relative).
+    if precision == "float64":
+        monkeypatch.setattr(gpr_module, "FACTOR_LIMIT", 0.0)
     X, y = _data(30)
     kernel = ConstantKernel(4.0, "fixed") * RBF(0.7, "fixed") + WhiteKernel(0.3, "fixed")
     model = FastGPRegressor(kernel, normalize_y=False, fast=False).fit(X, y)
+    assert model.factor_precision_ == precision
     Xs = np.array([[0.1, -0.3], [1.5, 1.0]])
     k = lambda a, b: 4.0 * np.exp(-0.5 * ((a[:, None, :] - b[None, :, :]) ** 2).sum(-1) / 0.49)  # noqa: E731
     K = k(X, X) + 0.3 * np.eye(len(X))
@@ -127,7 +134,7 @@ def test_posterior_matches_closed_form_with_fixed_kernel():
     var = 4.0 + 0.3 - np.einsum("ij,ji->i", Ks, np.linalg.solve(K, Ks.T))
     mu, sd = model.predict(Xs, return_std=True)
     np.testing.assert_allclose(mu, mean, rtol=1e-8)
-    np.testing.assert_allclose(sd, np.sqrt(var), rtol=1e-8)
+    np.testing.assert_allclose(sd, np.sqrt(var), rtol=1e-8 if precision == "float64" else 1e-5)
 
 
 def test_default_kernel_is_ard_squared_exponential_plus_white():

@@ -200,7 +200,8 @@ def _gp_fn(gpr: Any, want_std: bool) -> RowFn:
         mean = float(np.squeeze(y_std * (k @ alpha) + y_mean))
         if not want_std:
             return mean, None
-        v = solve_triangular(L, k.T, lower=True, check_finite=False)
+        # the estimator's own precision (a float32 factor solves in float32: spd_solve)
+        v = solve_triangular(L, k.T.astype(L.dtype), lower=True, check_finite=False).astype(np.float64, copy=False)
         var = kernel.diag(xr).copy()
         var -= np.einsum("ij,ji->i", v.T, v)
         var[var < 0] = 0.0

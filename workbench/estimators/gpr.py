@@ -60,7 +60,7 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from scipy.linalg import cho_solve, cholesky, solve_triangular
+from scipy.linalg import solve_triangular
 from scipy.optimize import minimize
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.gaussian_process import GaussianProcessRegressor
@@ -70,6 +70,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from workbench.estimators.gpr_likelihood import kd_tree_blocks, se_white_matrix, se_white_parts
 from workbench.estimators.gpr_likelihood import se_white_objective as _se_white_objective
+from workbench.estimators.spd_solve import FACTOR_LIMIT, factorise, solve, variance_allows_float32
 
 __all__ = ["FastGPRegressor", "default_kernel", "kd_tree_blocks"]
 
@@ -129,7 +130,11 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
         Log marginal likelihood (the block composite one for ``"local_blocks"``) of the fitted
         hyperparameters on those rows.
     L_ : ndarray of shape (n_samples, n_samples)
-        Lower Cholesky factor of ``K(X, X) + alpha I`` on all training rows.
+        Lower Cholesky factor of ``K(X, X) + alpha I`` on all training rows: float32 when the
+        matrix's condition bound allows it (:mod:`workbench.estimators.spd_solve`), else float64.
+    factor_precision_ : {"float32", "float64"}
+    condition_bound_ : float
+        ``trace(K) / (noise + alpha)``, the bound that chose the factor's precision.
     alpha_ : ndarray of shape (n_samples,)
         ``(K + alpha I)^-1 y`` (normalised ``y``).
     X_train_ : ndarray
@@ -294,7 +299,12 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
         self.log_marginal_likelihood_value_ = float(-value)
 
     def _fit_posterior(self, X: np.ndarray, y: np.ndarray) -> None:
-        """Exact posterior with fixed hyperparameters (R&W Alg. 2.1), one factorisation in place.
+        """Exact posterior with fixed hyperparameters (R&W Alg. 2.1), one factorisation.
+
+        The factor is float32 when ``trace(K) / (noise + alpha) * eps_32 <= 0.05`` and the predictive
+        variance's cancellation allows it (``(signal + noise) / noise * eps_32 <= 3e-6``), with ``alpha_``
+        refined to float64 accuracy (:mod:`workbench.estimators.spd_solve`): about half the
+        factorisation and predictive-variance time at 10^4 rows, the same mean to ~1e-12.
 
         scikit-learn's ``fit(optimizer=None)`` builds the kernel matrix and factorises it twice
         (once more for ``log_marginal_likelihood_value_``); at n = 9,000 that doubles the cost. The
@@ -311,14 +321,21 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
         self._center = X.mean(axis=0)
         K = self.kernel_(X) if self._se_parts is None else se_white_matrix(self._se_parts, X, center=self._center)
         K[np.diag_indices_from(K)] += self.alpha
+        # float32 factor + float64 refinement when the condition bound allows (spd_solve): the
+        # default family's eigenvalues are >= noise + alpha; any other kernel's only >= alpha
+        parts = self._se_parts
+        ridge = self.alpha + (parts.noise if parts is not None else 0.0)
+        # L_ also gives the predictive variance: the stricter factor limit, and its cancellation bound
+        limit = FACTOR_LIMIT if parts is not None and variance_allows_float32(parts.amplitude, ridge) else 0.0
         try:
-            self.L_ = cholesky(K, lower=True, overwrite_a=True, check_finite=False)
+            factor = factorise(K, ridge, limit=limit)
+            self.alpha_, factor = solve(K, factor, y_norm)
         except np.linalg.LinAlgError as exc:
             raise np.linalg.LinAlgError(
                 f"the kernel matrix {self.kernel_} is not positive definite; increase alpha (received "
                 f"{self.alpha!r}) or the WhiteKernel noise bound"
             ) from exc
-        self.alpha_ = cho_solve((self.L_, True), y_norm, check_finite=False)
+        self.L_, self.factor_precision_, self.condition_bound_ = factor.L, factor.precision, factor.cond_bound
         self.X_train_ = X
 
     def predict(self, X, return_std: bool = False, chunk_size: int = 2048):
@@ -337,7 +354,8 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
                        else se_white_matrix(self._se_parts, part, self.X_train_, center=self._center))
             means.append(K_trans @ self.alpha_)
             if return_std:
-                V = solve_triangular(self.L_, K_trans.T, lower=True, check_finite=False)
+                V = solve_triangular(self.L_, K_trans.T.astype(self.L_.dtype), lower=True,
+                                     check_finite=False).astype(np.float64, copy=False)
                 var = self.kernel_.diag(part) - np.einsum("ij,ij->j", V, V)
                 stds.append(np.sqrt(np.clip(var, 0.0, None)))
         mean = np.concatenate(means) * self._y_scale + self._y_mean if means else np.zeros(0)

@@ -113,7 +113,7 @@ def _gpr(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
 
 
 def _krr(n_features: int, n_classes: int, seed: int) -> BaseEstimator:
-    from sklearn.kernel_ridge import KernelRidge
+    from workbench.estimators.kernel_ridge import KernelRidge
 
     return _scaled(KernelRidge(kernel="rbf", alpha=0.1, gamma=1.0 / max(n_features, 1)))
 

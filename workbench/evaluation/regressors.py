@@ -17,7 +17,6 @@ import numpy as np
 from pydantic import Field, model_validator
 from sklearn.base import is_regressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Matern, RationalQuadratic, WhiteKernel
-from sklearn.kernel_ridge import KernelRidge
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVR
@@ -26,6 +25,7 @@ from workbench.engine.fingerprint import hash_json
 from workbench.engine.stage import StageParams
 from workbench.errors import ConfigError
 from workbench.estimators.gpr import FastGPRegressor
+from workbench.estimators.kernel_ridge import KernelRidge
 from workbench.estimators.subsample_search import SubsampleGridSearchRegressor
 from workbench.evaluation.models import ModelSpec, build_model
 

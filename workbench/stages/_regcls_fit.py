@@ -62,7 +62,8 @@ def run_regressor(job: RegJob) -> dict[str, Any]:
     final = est.named_steps["model"] if isinstance(est, Pipeline) else est
     if job.spec.kind == "gpr":
         info = {"path": final.path_, "hyperparameter_method": final.hyperparameter_method_,
-                "n_hyperparameter": final.n_hyperparameter_, "n_blocks": final.n_blocks_, "kernel": str(final.kernel_)}
+                "n_hyperparameter": final.n_hyperparameter_, "n_blocks": final.n_blocks_, "kernel": str(final.kernel_),
+                "factor": final.factor_precision_}
     elif isinstance(final, SubsampleGridSearchRegressor):
         info = {"best_params": {k.removeprefix("model__"): v for k, v in final.best_params_.items()},
                 "n_tune": final.n_tune_}

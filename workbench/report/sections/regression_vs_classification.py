@@ -189,7 +189,11 @@ def info(result, rc: ReportContext) -> Section:
                             "fast / local_blocks: marginal likelihood on a seeded subsample as the start, then the "
                             "block composite likelihood of all training rows (n_blocks k-d tree blocks); "
                             "fast / subsample: the subsample's hyperparameters kept. Both: exact posterior on all "
-                            "training rows. exact: hyperparameters and posterior on all rows."))
+                            "training rows. exact: hyperparameters and posterior on all rows. factor: the "
+                            "posterior's Cholesky factor; float32 when the kernel matrix's condition bound "
+                            "(trace / noise) and the variance's noise floor allow it, with the mean refined to "
+                            "float64 accuracy and the standard deviation within ~1e-5 relative of float64's "
+                            "(workbench/estimators/spd_solve.py)."))
     if not result.tuning.empty:
         blocks.append(Table("SVR / KRR tuning per fit (grid search, inner CV on a training subsample)",
                             result.tuning))
