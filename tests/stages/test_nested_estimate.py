@@ -220,3 +220,30 @@ def test_a_zero_width_fold_interval_falls_back_to_the_wilson_interval_of_the_poo
     varied = _interval([0.9, 1.0, 0.95], 0.95, "accuracy")
     assert _pooled_floor(folds, varied, 0.95) is None                      # an interval with width is kept
     assert _pooled_floor([SimpleNamespace(confusion=None)] * 3, ci, 0.95) is None
+
+
+def test_folds_left_over_from_the_last_round_of_workers_are_split_off():
+    from workbench.stages.nested_estimate import _split_for_workers
+
+    jobs = list("abcde")
+    assert _split_for_workers(jobs, 2) == (list("abcd"), ["e"])       # 5 on 2: the fifth would run alone
+    assert _split_for_workers(jobs[:4], 2) == (list("abcd"), [])      # whole rounds: nothing left over
+    assert _split_for_workers(jobs[:3], 2) == (list("ab"), ["c"])
+    assert _split_for_workers(jobs[:2], 2) == (list("ab"), [])
+    assert _split_for_workers(jobs[:1], 2) == (["a"], [])             # fewer folds than workers: all pooled
+    assert _split_for_workers(jobs, 1) == (jobs, [])
+    assert _split_for_workers(list("abcdefg"), 3) == (list("abcdef"), ["g"])
+
+
+@pytest.mark.slow
+def test_a_leftover_fold_run_on_the_pool_gives_the_same_result_as_in_a_worker(tmp_path):
+    # 3 outer folds on 2 workers: the third runs in this process with its fits on the pool; with
+    # one worker every fold runs serially. Fits are seeded by fold and model: the same numbers.
+    ds = make_toy_dataset(n_per_class=40, n_runs=6)
+    serial = run_study(_config(SMALL), dataset=ds, workdir=tmp_path / "one").results["nested_estimate"]
+    cfg = _config(SMALL).model_copy(update={"executor": _config(SMALL).executor.model_copy(update={"n_jobs": 2})})
+    pooled = run_study(cfg, dataset=ds, workdir=tmp_path / "two").results["nested_estimate"]
+    assert [f.fold for f in pooled.folds] == [f.fold for f in serial.folds]
+    assert [f.metrics for f in pooled.folds] == [f.metrics for f in serial.folds]
+    assert [(f.chosen, f.features) for f in pooled.folds] == [(f.chosen, f.features) for f in serial.folds]
+    pd.testing.assert_frame_equal(pooled.steps, serial.steps)

@@ -26,7 +26,9 @@ the filter computing only its threshold statistic (the one that chooses: the oth
 shown in the study's own report and change no choice); every choosing step still runs inside
 every outer fold. Each outer fold is cached in the store
 under its own key (a killed run resumes with the folds it finished) and the outer folds run in
-parallel on the study's executor (each fold's own fits run serially in its worker).
+parallel on the study's executor (each fold's own fits run serially in its worker); folds left over
+when they do not fill every worker's last round (5 folds on 2 workers: the fifth) run one at a
+time afterwards with their own fits spread over the pool, so no core idles for a whole fold.
 """
 
 from __future__ import annotations
@@ -141,6 +143,33 @@ def _lighter(name: str, p: Any, params: NestedEstimateParams) -> Any:
     return p
 
 
+@dataclass(frozen=True)
+class _PickRefit:
+    spec: Any
+    dataset: Any
+    train: np.ndarray
+    test: np.ndarray
+    seed: int
+    features: tuple[str, ...]
+
+
+def _refit_pick(job: _PickRefit) -> np.ndarray:
+    """One step's pick refitted on the outer training rows: its outer test-row predictions."""
+    return fit_predict_holdout(job.spec, job.dataset, job.train, job.test, seed=job.seed, features=job.features)[1]
+
+
+def _split_for_workers(jobs: list, workers: int) -> tuple[list, list]:
+    """``(pooled, leftover)``: the folds that fill whole rounds of the workers, and the rest.
+
+    Five outer folds on two workers take three rounds, the third with one worker idle for a whole
+    fold; the leftover fold instead runs in this process with its own fits spread over the pool.
+    """
+    if workers <= 1 or len(jobs) <= workers or len(jobs) % workers == 0:
+        return jobs, []
+    cut = len(jobs) - len(jobs) % workers
+    return jobs[:cut], jobs[cut:]
+
+
 def _score(dataset, y_pred, rows) -> dict[str, float]:
     y_true = dataset.y[rows]
     if dataset.task == "classification":
@@ -149,11 +178,13 @@ def _score(dataset, y_pred, rows) -> dict[str, float]:
     return {k: float(v) for k, v in regression_scores(np.asarray(y_true, float), np.asarray(y_pred, float)).items()}
 
 
-def run_outer_fold(job: _OuterJob) -> OuterFoldResult:
+def run_outer_fold(job: _OuterJob, executor=None) -> OuterFoldResult:
     """Run the choosing chain on one outer fold's training rows; score its picks on the outer test rows.
 
-    Runs in a worker; the result is written to the store under ``job.key`` before it returns, so a
-    killed run keeps every finished fold.
+    Runs in a worker with a serial executor for its own fits; or, for the folds left over when the
+    outer folds do not fill every worker (:func:`_split_for_workers`), in this process with the
+    study's pool as ``executor``. Fits are seeded by fold and model, so the result is the same
+    either way.
     """
     t0 = time.perf_counter()
     ds, fold, params = job.dataset, job.fold, job.params
@@ -164,7 +195,7 @@ def run_outer_fold(job: _OuterJob) -> OuterFoldResult:
     # a server database named by the study is shared as it is.
     config = job.config if job.config.optuna.storage else job.config.model_copy(
         update={"name": f"{job.config.name}.nested-{fold.fold}"})
-    ctx = RunContext(config=config, dataset=ds, splits=inner, seed=job.seed, executor=SerialExecutor(),
+    ctx = RunContext(config=config, dataset=ds, splits=inner, seed=job.seed, executor=executor or SerialExecutor(),
                      progress=Progress(), workdir=job.workdir)
     results: dict[str, Any] = {}
     for name in job.chain:
@@ -175,15 +206,14 @@ def run_outer_fold(job: _OuterJob) -> OuterFoldResult:
     rows = []
     metrics: dict[str, float] = {}
     confusion = None
-    refits: dict[tuple[str, tuple[str, ...]], Any] = {}
+    # Two steps picking the same model on the same features (the decision keeping the tuned model)
+    # share one refit: same spec, rows and seed, so the same predictions.
+    distinct = list(dict.fromkeys((model_identity(p.spec), p.features) for p in picks))
+    specs = {(model_identity(p.spec), p.features): p.spec for p in picks}
+    refit_jobs = [_PickRefit(specs[k], ds, fold.train, fold.test, ctx.seed_for("nested", k[0]), k[1]) for k in distinct]
+    refits = dict(zip(distinct, ctx.executor.map(_refit_pick, refit_jobs), strict=True))
     for pick in picks:
-        # Two steps picking the same model on the same features (the decision keeping the tuned
-        # model) share one refit: same spec, rows and seed, so the same predictions.
-        identity = model_identity(pick.spec)
-        if (identity, pick.features) not in refits:
-            refits[identity, pick.features] = fit_predict_holdout(
-                pick.spec, ds, fold.train, fold.test, seed=ctx.seed_for("nested", identity), features=pick.features)[1]
-        pred = refits[identity, pick.features]
+        pred = refits[model_identity(pick.spec), pick.features]
         outer = _score(ds, pred, fold.test)
         rows.append({"step": pick.step, "label": pick.label, "features": " + ".join(pick.features),
                      **{f"inner_{m}": v for m, v in pick.inner.items()},
@@ -299,8 +329,15 @@ def nested_estimate(ctx: StageContext, params: NestedEstimateParams, *, decision
             cached[f.fold] = store.get(key)
         except KeyError:
             jobs.append(_OuterJob(ctx.config, ds, ctx.seed, ctx.workdir, f, params, chain, stage_params, groups, key))
+    pooled, leftover = _split_for_workers(jobs, int(getattr(ctx.executor, "n_workers", 1)))
+    if ctx.executor.backend != "joblib":  # a Dask cluster's workers are many and remote: every fold goes there
+        pooled, leftover = jobs, []
     with ctx.progress.task(f"nested estimate: {len(jobs)} outer folds ({len(cached)} cached)", len(jobs)) as advance:
-        done = ctx.executor.map(run_outer_fold, jobs, on_done=advance)
+        done = ctx.executor.map(run_outer_fold, pooled, on_done=advance)
+        for job in leftover:
+            done.append(run_outer_fold(job, ctx.executor))
+            advance()
+    jobs = pooled + leftover
     for job, r in zip(jobs, done, strict=True):  # a remote (Dask) worker's store is not this one
         store.put(job.key, r, {"stage": "nested_estimate.fold", "fold": r.fold, "study": ctx.config.name})
     by_fold = {**cached, **{r.fold: r for r in done}}
