@@ -151,6 +151,7 @@ def test_gpr_uncertainty_and_paths(result):
     assert set(res.gpr_fits["hyperparameter_method"]) == {"local_blocks"}
     assert (res.gpr_fits["n_hyperparameter"] == res.gpr_fits["n_train"]).all()
     assert (res.gpr_fits["n_blocks"] >= 1).all()
+    assert set(res.gpr_fits["factor"]) <= {"float32", "float64"}  # the posterior factor's precision is reported
     assert set(res.series["protocol"]) == {"holdout", "leave_runs_out"}
     assert not res.tuning.empty and set(res.tuning["model"]) == {"SVR", "KRR"}
 
