@@ -171,6 +171,9 @@ def _toy(stages):
 
 
 def test_swallowed_interrupt_still_stops_the_run_and_caches_nothing(tmp_path):
+    # The handler in place before the run (Python's default_int_handler; SIG_IGN when the tests run as
+    # a background job, which inherits an ignored SIGINT) is the one the run must put back.
+    before = signal.getsignal(signal.SIGINT)
     config = _toy({"first": {}, "swallow": {}})
     with pytest.raises(KeyboardInterrupt):
         run_study(config, registry={**TOY, "swallow": swallow}, workdir=tmp_path, dataset=make_toy_dataset())
@@ -178,7 +181,7 @@ def test_swallowed_interrupt_still_stops_the_run_and_caches_nothing(tmp_path):
     metas = [p.read_text() for p in (tmp_path / "cache").rglob("meta.json")]
     assert any('"first"' in m for m in metas) and not any('"swallow"' in m for m in metas)
     assert store.clean_tmp(older_than_s=-1) == 0  # no staging folder left
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+    assert signal.getsignal(signal.SIGINT) is before  # handler restored
 
 
 def test_checking_progress_raises_once_requested():
