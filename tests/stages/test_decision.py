@@ -222,14 +222,14 @@ def test_without_a_test_set_reports_cv_only(tmp_path):
 
 def test_refit_off_without_a_test_set_fits_nothing_and_chooses_the_same(tmp_path, monkeypatch):
     # The nested estimate's inner chain: the choice is the same, the deployable fit is skipped.
-    from workbench.stages import _post_decision
+    from workbench.evaluation import cross_validation  # where the refit jobs call fit_predict_holdout
 
     ctx = make_toy_context(workdir=tmp_path)
     scores = {m: cross_validate(m, ctx.dataset, ctx.splits, seed=ctx.seed) for m in ("zero_r", "naive_bayes")}
     sig = SIGNIFICANCE(ctx, SignificanceParams(), baselines=SimpleNamespace(scores=scores, specs={}))
     full = STAGE(ctx, DecisionParams(), significance=sig)
     calls = []
-    monkeypatch.setattr(_post_decision, "fit_predict_holdout", lambda *a, **k: calls.append(a))
+    monkeypatch.setattr(cross_validation, "fit_predict_holdout", lambda *a, **k: calls.append(a))
     light = STAGE(ctx, DecisionParams(refit=False), significance=sig)
     assert calls == [] and light.estimator is None and full.estimator is not None
     assert (light.chosen, light.spec, light.features) == (full.chosen, full.spec, full.features)

@@ -167,8 +167,10 @@ def test_two_steps_picking_the_same_model_and_features_share_one_outer_refit(tmp
              StepPick("no selection", "nb", ModelSpec(name="naive_bayes"), feats, {"accuracy": 0.5, "kappa": 0.0})]
     monkeypatch.setattr(ne, "step_picks", lambda results, dataset: picks)
     calls = []
-    real = ne.fit_predict_holdout
-    monkeypatch.setattr(ne, "fit_predict_holdout", lambda spec, *a, **k: calls.append(spec.name) or real(spec, *a, **k))
+    from workbench.evaluation import cross_validation as cv
+
+    real = cv.fit_predict_holdout
+    monkeypatch.setattr(cv, "fit_predict_holdout", lambda spec, *a, **k: calls.append(spec.name) or real(spec, *a, **k))
     job = ne._OuterJob(_config(SMALL), ds, 0, Path(tmp_path), folds[0], NestedEstimateParams(), (), {}, ds.groups, "k")
     out = ne.run_outer_fold(job)
     assert sorted(calls) == ["j48", "naive_bayes"]                      # one j48 refit for two steps

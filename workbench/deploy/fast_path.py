@@ -17,10 +17,10 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.linalg import solve_triangular
 
 from workbench.estimators.gpr_likelihood import se_white_matrix
 from workbench.estimators.introspection import is_gp
+from workbench.estimators.spd_solve import lower_solve
 
 if TYPE_CHECKING:
     from workbench.deploy.model import DeployedModel
@@ -200,8 +200,7 @@ def _gp_fn(gpr: Any, want_std: bool) -> RowFn:
         mean = float(np.squeeze(y_std * (k @ alpha) + y_mean))
         if not want_std:
             return mean, None
-        # the estimator's own precision (a float32 factor solves in float32: spd_solve)
-        v = solve_triangular(L, k.T.astype(L.dtype), lower=True, check_finite=False).astype(np.float64, copy=False)
+        v = lower_solve(L, k.T)  # the estimator's own precision (a float32 factor solves in float32)
         var = kernel.diag(xr).copy()
         var -= np.einsum("ij,ji->i", v.T, v)
         var[var < 0] = 0.0

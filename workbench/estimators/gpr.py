@@ -60,7 +60,6 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from scipy.linalg import solve_triangular
 from scipy.optimize import minimize
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.gaussian_process import GaussianProcessRegressor
@@ -70,7 +69,13 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from workbench.estimators.gpr_likelihood import kd_tree_blocks, se_white_matrix, se_white_parts
 from workbench.estimators.gpr_likelihood import se_white_objective as _se_white_objective
-from workbench.estimators.spd_solve import FACTOR_LIMIT, factorise, solve, variance_allows_float32
+from workbench.estimators.spd_solve import (
+    FACTOR_LIMIT,
+    factorise,
+    lower_solve,
+    solve,
+    variance_allows_float32,
+)
 
 __all__ = ["FastGPRegressor", "default_kernel", "kd_tree_blocks"]
 
@@ -354,8 +359,7 @@ class FastGPRegressor(RegressorMixin, BaseEstimator):
                        else se_white_matrix(self._se_parts, part, self.X_train_, center=self._center))
             means.append(K_trans @ self.alpha_)
             if return_std:
-                V = solve_triangular(self.L_, K_trans.T.astype(self.L_.dtype), lower=True,
-                                     check_finite=False).astype(np.float64, copy=False)
+                V = lower_solve(self.L_, K_trans.T)  # in the factor's precision
                 var = self.kernel_.diag(part) - np.einsum("ij,ij->j", V, V)
                 stds.append(np.sqrt(np.clip(var, 0.0, None)))
         mean = np.concatenate(means) * self._y_scale + self._y_mean if means else np.zeros(0)

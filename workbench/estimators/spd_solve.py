@@ -41,7 +41,8 @@ FACTOR_LIMIT = 0.05
 #: A GP predictive variance ``k** - |v|^2`` (``v = L^-1 k*`` in float32) is at least the noise, and
 #: its rounding is about ``eps_32 |v|^2 <= eps_32 k**``: relative error ``<~ eps_32 (signal + noise) /
 #: noise``. float32 only when that is at most this (the default study: 1.5e-6 -> measured 2.3e-6 on
-#: the standard deviation; a model with 350x more signal than noise measured 4e-5 and stays float64).
+#: the standard deviation; the GPR fitted in ``test_gpr.py::test_whole_subsample_equals_sklearn_exact_gpr``,
+#: with far more signal than noise, measured 4.2e-5 in float32 and so stays float64).
 VARIANCE_LIMIT = 3e-6
 #: Refinement steps before the float64 fallback.
 MAX_STEPS = 10
@@ -77,8 +78,9 @@ def variance_allows_float32(signal: float, noise: float) -> bool:
     return noise > 0 and (signal + noise) / noise * _EPS32 <= VARIANCE_LIMIT
 
 
-def _cholesky64(K: np.ndarray, overwrite: bool) -> np.ndarray:
-    return cholesky(K, lower=True, overwrite_a=overwrite, check_finite=False)
+def _cholesky64(K: np.ndarray) -> np.ndarray:
+    """Lower float64 factor of ``K`` (``K`` kept: the refinement and the fallback need it)."""
+    return cholesky(K, lower=True, check_finite=False)
 
 
 def factorise(K: np.ndarray, ridge: float, *, limit: float = SOLVE_LIMIT) -> Factor:
@@ -86,8 +88,8 @@ def factorise(K: np.ndarray, ridge: float, *, limit: float = SOLVE_LIMIT) -> Fac
 
     ``ridge``: the ``s`` of ``K = (kernel matrix) + s I`` (GPR: white noise plus jitter; KRR: its
     alpha), the lower bound on ``K``'s eigenvalues; ``limit``: :data:`SOLVE_LIMIT` when the factor
-    only solves, :data:`FACTOR_LIMIT` when it is also used unrefined (a variance). Raises ``numpy.linalg.LinAlgError`` when ``K``
-    is not positive definite in float64.
+    only solves, :data:`FACTOR_LIMIT` when it is also used unrefined (a variance). Raises
+    ``numpy.linalg.LinAlgError`` when ``K`` is not positive definite in float64.
     """
     bound = condition_bound(K, ridge)
     if bound * _EPS32 <= limit:
@@ -96,7 +98,7 @@ def factorise(K: np.ndarray, ridge: float, *, limit: float = SOLVE_LIMIT) -> Fac
             return Factor(L, "float32", bound)
         except np.linalg.LinAlgError:
             pass  # lost definiteness in float32 rounding: the float64 factor below decides
-    return Factor(_cholesky64(K, overwrite=False), "float64", bound)
+    return Factor(_cholesky64(K), "float64", bound)
 
 
 def solve(K: np.ndarray, factor: Factor, b: np.ndarray) -> tuple[np.ndarray, Factor]:
@@ -118,15 +120,15 @@ def solve(K: np.ndarray, factor: Factor, b: np.ndarray) -> tuple[np.ndarray, Fac
         x += dx
         if np.max(np.abs(dx), initial=0.0) <= STEP_TOL * max(np.max(np.abs(x), initial=0.0), np.finfo(float).tiny):
             return x, factor
-    full = Factor(_cholesky64(K, overwrite=False), "float64", factor.cond_bound)
+    full = Factor(_cholesky64(K), "float64", factor.cond_bound)
     return cho_solve((full.L, True), b, check_finite=False), full
 
 
-def lower_solve(factor: Factor, B: np.ndarray) -> np.ndarray:
-    """``L^-1 B`` (forward substitution) in the factor's precision, returned as float64."""
-    L = factor.L
+def lower_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``L^-1 B`` (forward substitution) in ``L``'s precision (float32 or float64), returned as float64."""
     rhs = np.asarray(B, dtype=L.dtype)
     return solve_triangular(L, rhs, lower=True, check_finite=False).astype(np.float64, copy=False)
 
 
-__all__ = ["FACTOR_LIMIT", "SOLVE_LIMIT", "VARIANCE_LIMIT", "variance_allows_float32", "MAX_STEPS", "STEP_TOL", "Factor", "condition_bound", "factorise", "lower_solve", "solve"]
+__all__ = ["FACTOR_LIMIT", "MAX_STEPS", "SOLVE_LIMIT", "STEP_TOL", "VARIANCE_LIMIT", "Factor", "condition_bound",
+           "factorise", "lower_solve", "solve", "variance_allows_float32"]

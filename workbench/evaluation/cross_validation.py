@@ -41,8 +41,8 @@ from workbench.evaluation.models import (
     training_rows,
 )
 
-__all__ = ["CVRequest", "FoldScores", "cost_rank", "cross_validate", "cross_validate_many", "discretise_codes",
-           "fit_predict_holdout", "fold_seed", "model_matrix"]
+__all__ = ["CVRequest", "FoldScores", "HoldoutJob", "cost_rank", "cross_validate", "cross_validate_many",
+           "discretise_codes", "fit_predict_holdout", "fold_seed", "model_matrix", "run_holdout_job"]
 
 
 @dataclass(frozen=True)
@@ -238,3 +238,20 @@ def fit_predict_holdout(spec: ModelSpec | str, dataset, train: np.ndarray, test:
         pred = np.asarray(dataset.classes, object)[discretise_codes(pred, dataset.class_edges)]
         return est, pred, value, (t1 - t0, t2 - t1)
     return est, np.asarray(pred), None, (t1 - t0, t2 - t1)
+
+
+@dataclass(frozen=True)
+class HoldoutJob:
+    """One :func:`fit_predict_holdout` call as a picklable work item (for ``executor.map``)."""
+
+    spec: ModelSpec
+    dataset: object
+    train: np.ndarray
+    test: np.ndarray
+    seed: int
+    features: tuple[str, ...]
+
+
+def run_holdout_job(job: HoldoutJob):
+    """:func:`fit_predict_holdout` of ``job`` (runs in a worker): (estimator, predictions, values, seconds)."""
+    return fit_predict_holdout(job.spec, job.dataset, job.train, job.test, seed=job.seed, features=job.features)

@@ -30,7 +30,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from workbench.evaluation import ModelSpec, fit_predict_holdout
+from workbench.evaluation import ModelSpec
+from workbench.evaluation.cross_validation import HoldoutJob, run_holdout_job
 from workbench.stages.significance import SignificanceResult, holdout_seed
 from workbench.stats import (
     adjust_pvalues,
@@ -100,20 +101,6 @@ class TestSetEvaluation:
     figures: pd.DataFrame
     mcnemar: pd.DataFrame | None
     alpha: float
-
-
-@dataclass(frozen=True)
-class _RefitJob:
-    spec: ModelSpec
-    dataset: Any
-    train: np.ndarray
-    test: np.ndarray
-    seed: int
-    features: tuple[str, ...]
-
-
-def _refit_job(job: _RefitJob):
-    return fit_predict_holdout(job.spec, job.dataset, job.train, job.test, seed=job.seed, features=job.features)
 
 
 def comparison_models(sig: SignificanceResult, choice) -> list[tuple[str, str, ModelSpec, tuple[str, ...]]]:
@@ -207,16 +194,16 @@ def evaluate_after_decision(ctx, sig: SignificanceResult, choice, *, mcnemar: bo
         # Fit the deployable model on every CV row; fit_predict_holdout predicts at least one row,
         # which is discarded (it is not a test score).
         train = np.asarray(splits.train)
-        job = _RefitJob(sig.specs[chosen], ds, train, train[:1], holdout_seed(ctx, sig.specs[chosen]),
+        job = HoldoutJob(sig.specs[chosen], ds, train, train[:1], holdout_seed(ctx, sig.specs[chosen]),
                         tuple(sig.scores[chosen].features))
-        est = ctx.executor.map(_refit_job, [job])[0][0]
+        est = ctx.executor.map(run_holdout_job, [job])[0][0]
         return est, None, [f"The '{splits.protocol}' protocol has no untouched test set: the final model is fitted on "
                            f"all {len(train)} CV rows and only cross-validated figures are reported."]
     models = comparison_models(sig, choice)
-    jobs = [_RefitJob(spec, ds, np.asarray(splits.train), np.asarray(test), holdout_seed(ctx, spec), feats)
+    jobs = [HoldoutJob(spec, ds, np.asarray(splits.train), np.asarray(test), holdout_seed(ctx, spec), feats)
             for _, label, spec, feats in models]
     with ctx.progress.task("decision: post-decision fits on train, one read of the test set", len(jobs)) as advance:
-        outputs = ctx.executor.map(_refit_job, jobs, on_done=advance)
+        outputs = ctx.executor.map(run_holdout_job, jobs, on_done=advance)
     est = outputs[0][0]
     preds = [np.asarray(o[1], dtype=object) if ds.task == "classification" else np.asarray(o[1], float)
              for o in outputs]

@@ -52,7 +52,7 @@ from workbench.engine.progress import Progress
 from workbench.engine.stage import StageParams, StageSpec, stage
 from workbench.engine.store import ResultStore
 from workbench.errors import ConfigError
-from workbench.evaluation import fit_predict_holdout
+from workbench.evaluation.cross_validation import HoldoutJob, run_holdout_job
 from workbench.evaluation.models import model_identity
 from workbench.stages import baselines as _baselines
 from workbench.stages import decision as _decision
@@ -143,21 +143,6 @@ def _lighter(name: str, p: Any, params: NestedEstimateParams) -> Any:
     return p
 
 
-@dataclass(frozen=True)
-class _PickRefit:
-    spec: Any
-    dataset: Any
-    train: np.ndarray
-    test: np.ndarray
-    seed: int
-    features: tuple[str, ...]
-
-
-def _refit_pick(job: _PickRefit) -> np.ndarray:
-    """One step's pick refitted on the outer training rows: its outer test-row predictions."""
-    return fit_predict_holdout(job.spec, job.dataset, job.train, job.test, seed=job.seed, features=job.features)[1]
-
-
 def _split_for_workers(jobs: list, workers: int) -> tuple[list, list]:
     """``(pooled, leftover)``: the folds that fill whole rounds of the workers, and the rest.
 
@@ -208,12 +193,15 @@ def run_outer_fold(job: _OuterJob, executor=None) -> OuterFoldResult:
     confusion = None
     # Two steps picking the same model on the same features (the decision keeping the tuned model)
     # share one refit: same spec, rows and seed, so the same predictions.
-    distinct = list(dict.fromkeys((model_identity(p.spec), p.features) for p in picks))
-    specs = {(model_identity(p.spec), p.features): p.spec for p in picks}
-    refit_jobs = [_PickRefit(specs[k], ds, fold.train, fold.test, ctx.seed_for("nested", k[0]), k[1]) for k in distinct]
-    refits = dict(zip(distinct, ctx.executor.map(_refit_pick, refit_jobs), strict=True))
-    for pick in picks:
-        pred = refits[model_identity(pick.spec), pick.features]
+    keys = [(model_identity(p.spec), p.features) for p in picks]
+    specs: dict[tuple[str, tuple[str, ...]], Any] = {}
+    for key, pick in zip(keys, picks, strict=True):
+        specs.setdefault(key, pick.spec)
+    refit_jobs = [HoldoutJob(spec, ds, fold.train, fold.test, ctx.seed_for("nested", identity), features)
+                  for (identity, features), spec in specs.items()]
+    refits = {k: out[1] for k, out in zip(specs, ctx.executor.map(run_holdout_job, refit_jobs), strict=True)}
+    for pick, key in zip(picks, keys, strict=True):
+        pred = refits[key]
         outer = _score(ds, pred, fold.test)
         rows.append({"step": pick.step, "label": pick.label, "features": " + ".join(pick.features),
                      **{f"inner_{m}": v for m, v in pick.inner.items()},
@@ -329,15 +317,14 @@ def nested_estimate(ctx: StageContext, params: NestedEstimateParams, *, decision
             cached[f.fold] = store.get(key)
         except KeyError:
             jobs.append(_OuterJob(ctx.config, ds, ctx.seed, ctx.workdir, f, params, chain, stage_params, groups, key))
-    pooled, leftover = _split_for_workers(jobs, int(getattr(ctx.executor, "n_workers", 1)))
-    if ctx.executor.backend != "joblib":  # a Dask cluster's workers are many and remote: every fold goes there
-        pooled, leftover = jobs, []
+    # A Dask cluster's workers are many and remote: every fold goes there (no leftover split).
+    workers = int(getattr(ctx.executor, "n_workers", 1)) if ctx.executor.backend == "joblib" else 1
+    pooled, leftover = _split_for_workers(jobs, workers)
     with ctx.progress.task(f"nested estimate: {len(jobs)} outer folds ({len(cached)} cached)", len(jobs)) as advance:
         done = ctx.executor.map(run_outer_fold, pooled, on_done=advance)
         for job in leftover:
             done.append(run_outer_fold(job, ctx.executor))
             advance()
-    jobs = pooled + leftover
     for job, r in zip(jobs, done, strict=True):  # a remote (Dask) worker's store is not this one
         store.put(job.key, r, {"stage": "nested_estimate.fold", "fold": r.fold, "study": ctx.config.name})
     by_fold = {**cached, **{r.fold: r for r in done}}
